@@ -1,0 +1,2 @@
+// Placeholder until the C API lands.
+namespace clpt {}

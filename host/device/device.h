@@ -1,0 +1,152 @@
+// host/device — OpenCL platforms and devices, checked calls, kernel sources (embedded or from disk),
+// program builds specialised by -D options, and the on-disk program binary cache.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <CL/cl.h>
+
+#include "clpt/clpt.h"
+#include "core/error.h"
+
+namespace clpt {
+
+// "CL_OUT_OF_RESOURCES" etc.; "CL_UNKNOWN_ERROR(<code>)" style text for unknown codes is not
+// returned here: unknown codes give "UNKNOWN_CL_ERROR".
+const char* cl_error_name(cl_int code);
+
+// Throws clpt::Error when code != CL_SUCCESS:
+//   "<call> failed with <NAME> (<code>) while <what>"
+// status CLPT_ERROR_OUT_OF_MEMORY for CL_OUT_OF_RESOURCES, CL_OUT_OF_HOST_MEMORY and
+// CL_MEM_OBJECT_ALLOCATION_FAILURE, else CLPT_ERROR_DEVICE.
+void check_cl(cl_int code, const char* call, const std::string& what);
+
+struct DeviceEntry {
+  cl_platform_id platform = nullptr;
+  cl_device_id device = nullptr;
+  clpt_device_info info{};
+};
+
+// All devices of all platforms, platform order then device order. No platform is not an error
+// (empty list); a failing query of one platform is skipped.
+std::vector<DeviceEntry> enumerate_devices();
+
+// spec: "" / "default" → first GPU, else first CPU, else first device; "gpu" / "cpu" → first of that
+// type; a decimal number → that index; else first device whose name or platform name contains spec
+// (case-insensitive). Throws Error(CLPT_ERROR_NO_DEVICE) naming spec and listing the devices.
+uint32_t select_device(const std::vector<DeviceEntry>& devices, const std::string& spec);
+
+// ---- Kernel sources ----
+class KernelSources {
+ public:
+  // The copies embedded at build time (cmake/embed_files.cmake → kEmbeddedKernels).
+  static KernelSources embedded();
+  // Files under dir (the repository's kernels/), read on demand. Throws CLPT_ERROR_IO if dir is absent.
+  static KernelSources from_directory(const std::string& dir);
+
+  // Returns the file `root` (e.g. "integrator.cl") with every `#include "x"` replaced by the file's
+  // text — x looked up relative to the including file's folder, then the kernels root — each file
+  // inlined at most once (the headers have include guards), with `#line` directives so compiler
+  // messages name the original file and line. Throws CLPT_ERROR_IO naming a missing file and the
+  // file:line that included it.
+  std::string preprocess(const std::string& root) const;
+
+  // Maps a line of preprocess() output back to "file:line" (for build logs of compilers that ignore
+  // #line). The map is that of the last preprocess() call.
+  std::string origin_of_line(uint32_t preprocessed_line) const;
+
+ private:
+  bool read(const std::string& name, std::string* text) const;
+  std::string dir_;  // empty: embedded
+  mutable std::vector<std::string> line_origin_;  // index: preprocessed line − 1
+};
+
+// The default cache folder: $XDG_CACHE_HOME/clpt, else $HOME/.cache/clpt, else "" (no cache).
+std::string default_cache_dir();
+
+struct ProgramBuildInfo {
+  double seconds = 0.0;     // wall time to get a built program (compile or cache load)
+  bool from_cache = false;
+  std::string options;      // the options passed to clBuildProgram
+  std::string log;          // the build log (warnings), mapped to file:line
+};
+
+// Builds `source` (already preprocessed) for device with `options`. When cache_dir is non-empty,
+// first looks for a binary keyed by a hash of source + options + platform name/version + device
+// name + driver version; the entry holds its full key and a content hash of the binary, so a
+// stale, foreign or corrupt entry is detected and rebuilt (never trusted). After a compile from
+// source the binary is written (atomically: temp file + rename). Cache I/O failures are not errors.
+// A compile failure throws Error(CLPT_ERROR_BUILD) with the device name and the build log, its
+// line references mapped back to the original .cl files via `sources`.
+cl_program build_program(cl_context context, const DeviceEntry& device, const std::string& source,
+                         const std::string& options, const std::string& cache_dir,
+                         const KernelSources& sources, ProgramBuildInfo* info);
+
+// ---- Kernel arguments ----
+// Sets all arguments of `kernel` in order, one call: set_kernel_args(k, "render", buf, params, n).
+// Each argument's size is sizeof its type (pass cl_mem for buffers, nullptr_t not allowed).
+namespace detail {
+inline void set_args_from(cl_kernel, const char*, cl_uint) {}
+template <typename T, typename... Rest>
+void set_args_from(cl_kernel kernel, const char* name, cl_uint index, const T& value,
+                   const Rest&... rest) {
+  cl_int err = clSetKernelArg(kernel, index, sizeof(T), &value);
+  if (err != CL_SUCCESS) {
+    check_cl(err, "clSetKernelArg",
+             std::string("setting argument ") + std::to_string(index) + " of kernel " + name);
+  }
+  set_args_from(kernel, name, index + 1, rest...);
+}
+}  // namespace detail
+
+template <typename... Args>
+void set_kernel_args(cl_kernel kernel, const char* name, const Args&... args) {
+  cl_uint expected = 0;
+  cl_int err = clGetKernelInfo(kernel, CL_KERNEL_NUM_ARGS, sizeof(expected), &expected, nullptr);
+  check_cl(err, "clGetKernelInfo", std::string("querying the argument count of kernel ") + name);
+  if (expected != sizeof...(Args)) {
+    fail(CLPT_ERROR_INTERNAL, std::string("kernel ") + name + " takes " + std::to_string(expected) +
+                                  " arguments but " + std::to_string(sizeof...(Args)) + " were given");
+  }
+  detail::set_args_from(kernel, name, 0, args...);
+}
+
+// ---- RAII for the objects a client holds ----
+// A context + in-order queue on one device.
+class DeviceQueue {
+ public:
+  explicit DeviceQueue(const DeviceEntry& device);  // throws on failure
+  ~DeviceQueue();
+  DeviceQueue(const DeviceQueue&) = delete;
+  DeviceQueue& operator=(const DeviceQueue&) = delete;
+  cl_context context() const { return context_; }
+  cl_command_queue queue() const { return queue_; }
+  const DeviceEntry& device() const { return device_; }
+
+ private:
+  DeviceEntry device_;
+  cl_context context_ = nullptr;
+  cl_command_queue queue_ = nullptr;
+};
+
+// Owns one cl_mem; size 0 allocates a 16-byte placeholder (OpenCL has no empty buffers).
+class DeviceBuffer {
+ public:
+  DeviceBuffer() = default;
+  DeviceBuffer(cl_context context, cl_mem_flags flags, size_t bytes, const void* host_data,
+               const char* what);
+  ~DeviceBuffer();
+  DeviceBuffer(DeviceBuffer&& other) noexcept;
+  DeviceBuffer& operator=(DeviceBuffer&& other) noexcept;
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  cl_mem get() const { return mem_; }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  cl_mem mem_ = nullptr;
+  size_t bytes_ = 0;
+};
+
+}  // namespace clpt

@@ -1,0 +1,246 @@
+/*
+ * clpt — a physically based path tracer for glTF 2.0 scenes, on OpenCL devices.
+ *
+ * The public C API. Every client (the `clpt` CLI, the viewer, the benchmarks, the tests) goes through
+ * it. All state lives in opaque handles; the library has no global state. Each function returns a
+ * clpt_status; on failure the handle it was called on (the context, for functions that create a
+ * handle) holds a one-line message, read with clpt_*_last_error(), that names what failed and why.
+ *
+ * Threading: a handle may be used from one thread at a time. Different handles may be used from
+ * different threads, except that a renderer and the context it came from must not be used at the
+ * same time from different threads — with one exception, clpt_renderer_cancel(), which may be called
+ * from any thread (or a signal handler) at any time.
+ *
+ * Minimal use:
+ *
+ *   clpt_context ctx;  clpt_context_create(NULL, &ctx);
+ *   clpt_scene scene;  clpt_scene_load_file(ctx, "model.glb", &scene);
+ *   clpt_renderer_settings rs;  clpt_renderer_settings_default(&rs);
+ *   clpt_renderer r;   clpt_renderer_create(ctx, scene, -1, &rs, &r);
+ *   clpt_renderer_render(r, 64);
+ *   clpt_renderer_save(r, "out.png", NULL);
+ *   clpt_renderer_release(r); clpt_scene_release(scene); clpt_context_release(ctx);
+ */
+#ifndef CLPT_CLPT_H
+#define CLPT_CLPT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(_WIN32)
+#define CLPT_API __declspec(dllexport)
+#else
+#define CLPT_API __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- Status codes ---- */
+typedef enum clpt_status {
+  CLPT_OK = 0,
+  CLPT_ERROR_INVALID_ARGUMENT = 1, /* a NULL handle, bad size, unknown option value */
+  CLPT_ERROR_IO = 2,               /* a file could not be opened, read or written */
+  CLPT_ERROR_PARSE = 3,            /* a scene or image file is malformed or truncated */
+  CLPT_ERROR_UNSUPPORTED = 4,      /* valid input that clpt does not support (e.g. extensionsRequired) */
+  CLPT_ERROR_INVALID_SCENE = 5,    /* scene data that cannot be rendered (NaN/Inf, absurd sizes) */
+  CLPT_ERROR_NO_DEVICE = 6,        /* no OpenCL platform/device, or none matches the request */
+  CLPT_ERROR_DEVICE = 7,           /* an OpenCL call failed */
+  CLPT_ERROR_BUILD = 8,            /* the kernels failed to build for the device */
+  CLPT_ERROR_OUT_OF_MEMORY = 9,    /* host or device memory exhausted */
+  CLPT_ERROR_CANCELLED = 10,       /* clpt_renderer_cancel() stopped the call */
+  CLPT_ERROR_INTERNAL = 11         /* a bug in clpt */
+} clpt_status;
+
+/* A static English name for a status ("CLPT_ERROR_PARSE"). Never NULL. */
+CLPT_API const char* clpt_status_name(clpt_status status);
+
+/* The library version, "MAJOR.MINOR.PATCH". */
+CLPT_API const char* clpt_version(void);
+
+/* ---- Opaque handles ---- */
+typedef struct clpt_context_t* clpt_context;   /* OpenCL platforms/devices, kernel cache settings */
+typedef struct clpt_scene_t* clpt_scene;       /* a loaded, validated, BVH-built scene (host side) */
+typedef struct clpt_renderer_t* clpt_renderer; /* a scene on one device with its film */
+
+/* ---- Context ---- */
+typedef struct clpt_context_options {
+  /* Directory for the on-disk kernel binary cache. NULL: $XDG_CACHE_HOME/clpt or ~/.cache/clpt.
+   * "" (empty): no cache. */
+  const char* cache_dir;
+  /* Developer option: load kernel sources from this directory (the repository's kernels/) instead of
+   * the copies embedded in the binary. NULL: $CLPT_KERNEL_DIR if set, else the embedded copies. */
+  const char* kernel_dir;
+  /* Treat kernel compiler warnings as errors (-Werror). Also enabled by $CLPT_KERNEL_WERROR=1. */
+  int kernel_werror;
+} clpt_context_options;
+
+/* Fills *options with the defaults (all NULL / 0). */
+CLPT_API void clpt_context_options_default(clpt_context_options* options);
+
+/* Creates a context and enumerates the OpenCL platforms and devices. options may be NULL.
+ * Succeeds even when no device exists (clpt_device_count() is then 0); on failure *out is NULL. */
+CLPT_API clpt_status clpt_context_create(const clpt_context_options* options, clpt_context* out);
+
+/* Releases a context. Scenes and renderers made from it must be released first. NULL is a no-op. */
+CLPT_API void clpt_context_release(clpt_context ctx);
+
+/* The message of the last failed call on ctx ("" if none). Valid until the next call on ctx. */
+CLPT_API const char* clpt_context_last_error(clpt_context ctx);
+
+/* ---- Devices ---- */
+typedef enum clpt_device_type {
+  CLPT_DEVICE_CPU = 1,
+  CLPT_DEVICE_GPU = 2,
+  CLPT_DEVICE_OTHER = 3
+} clpt_device_type;
+
+typedef struct clpt_device_info {
+  char name[256];             /* CL_DEVICE_NAME */
+  char vendor[256];           /* CL_DEVICE_VENDOR */
+  char platform[256];         /* CL_PLATFORM_NAME */
+  char platform_version[256]; /* CL_PLATFORM_VERSION */
+  char driver_version[256];   /* CL_DRIVER_VERSION */
+  char opencl_c_version[256]; /* CL_DEVICE_OPENCL_C_VERSION */
+  clpt_device_type type;
+  uint32_t compute_units;        /* CL_DEVICE_MAX_COMPUTE_UNITS */
+  uint64_t global_memory_bytes;  /* CL_DEVICE_GLOBAL_MEM_SIZE */
+  uint64_t max_allocation_bytes; /* CL_DEVICE_MAX_MEM_ALLOC_SIZE */
+  uint32_t platform_index;       /* index of the platform in the ICD loader's list */
+} clpt_device_info;
+
+/* Number of devices over all platforms, in platform then device order. */
+CLPT_API clpt_status clpt_device_count(clpt_context ctx, uint32_t* count);
+
+/* Properties of device `index` (0 … count−1). */
+CLPT_API clpt_status clpt_device_get_info(clpt_context ctx, uint32_t index, clpt_device_info* info);
+
+/* Picks a device by a user's words: NULL or "" or "default" = the first GPU, else the first CPU;
+ * "gpu" / "cpu" = the first device of that kind; a decimal number = that index; anything else = the
+ * first device whose name (or platform name) contains the text, case-insensitively.
+ * Fails with CLPT_ERROR_NO_DEVICE and a message listing the devices when nothing matches. */
+CLPT_API clpt_status clpt_device_select(clpt_context ctx, const char* spec, uint32_t* index);
+
+/* ---- Scenes ---- */
+typedef struct clpt_scene_info {
+  uint64_t triangle_count;          /* after flattening the node graph and dropping degenerates */
+  uint64_t degenerate_triangles;    /* zero-area triangles dropped */
+  uint64_t vertex_count;            /* shading vertices */
+  uint32_t material_count;
+  uint32_t emissive_triangle_count;
+  uint32_t has_camera;              /* 1 if the scene file provided the camera in use */
+  uint32_t has_sun;                 /* 1 if a KHR_lights_punctual directional light is the sun */
+  uint32_t bvh_node_count;
+  uint32_t bvh_depth;               /* levels below the root, so the traversal stack size */
+  double bvh_build_seconds;         /* wall time of the BVH build */
+  double bvh_sah_cost;              /* SAH cost of the built tree (traversal cost 1, triangle cost 1) */
+  float bounds_min[3], bounds_max[3];
+} clpt_scene_info;
+
+/* Loads a .gltf or .glb file (the kind is told by its content). Textures are resolved relative to
+ * the file. Errors name the file and the field. */
+CLPT_API clpt_status clpt_scene_load_file(clpt_context ctx, const char* path, clpt_scene* out);
+
+/* Loads a glTF (JSON) or GLB document from memory. base_dir resolves relative URIs (may be NULL,
+ * then only data: URIs and GLB buffers work). name is used in messages (may be NULL). */
+CLPT_API clpt_status clpt_scene_load_memory(clpt_context ctx, const void* data, size_t size,
+                                            const char* base_dir, const char* name, clpt_scene* out);
+
+/* Loads the built-in default scene: the Cornell box with an emissive ceiling light. */
+CLPT_API clpt_status clpt_scene_load_default(clpt_context ctx, clpt_scene* out);
+
+CLPT_API clpt_status clpt_scene_get_info(clpt_scene scene, clpt_scene_info* info);
+CLPT_API void clpt_scene_release(clpt_scene scene);
+
+/* ---- Renderers ---- */
+typedef struct clpt_renderer_settings {
+  uint32_t width, height;     /* film size in pixels (default 512 × 512) */
+  uint32_t max_depth;         /* maximum surface interactions per path (default 16) */
+  uint32_t seed;              /* decorrelates images; the same seed gives the same image (default 0) */
+  float background[3];        /* constant environment radiance, linear RGB (default 0) */
+  uint32_t samples_per_launch;/* upper bound on samples per pixel per kernel launch; 0 = automatic
+                                 (launches kept to tens of milliseconds on GPUs) */
+} clpt_renderer_settings;
+
+CLPT_API void clpt_renderer_settings_default(clpt_renderer_settings* settings);
+
+/* Uploads scene to device `device_index` (−1: clpt_device_select(ctx, NULL)), builds (or loads from
+ * the cache) the kernel specialised for the scene's features, and allocates a cleared film. */
+CLPT_API clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t device_index,
+                                          const clpt_renderer_settings* settings, clpt_renderer* out);
+CLPT_API void clpt_renderer_release(clpt_renderer renderer);
+CLPT_API const char* clpt_renderer_last_error(clpt_renderer renderer);
+
+/* Renders `samples` more samples per pixel (sample indices continue from the samples already in
+ * the film), blocking until done. Returns CLPT_ERROR_CANCELLED if clpt_renderer_cancel() was called:
+ * the film then holds every launch that finished (whole sample passes over the image only). */
+CLPT_API clpt_status clpt_renderer_render(clpt_renderer renderer, uint32_t samples);
+
+/* Asks a running clpt_renderer_render() to stop after the launch in flight. Async-signal-safe.
+ * The request is cleared when the next clpt_renderer_render() starts. */
+CLPT_API void clpt_renderer_cancel(clpt_renderer renderer);
+
+/* Clears the film (sample count back to 0). */
+CLPT_API clpt_status clpt_renderer_reset(clpt_renderer renderer);
+
+/* Samples per pixel accumulated so far. */
+CLPT_API clpt_status clpt_renderer_sample_count(clpt_renderer renderer, uint32_t* samples);
+
+typedef struct clpt_render_stats {
+  double kernel_build_seconds;   /* wall time to obtain the program (compile or cache load) */
+  int kernel_from_cache;         /* 1 if the program binary came from the on-disk cache */
+  double upload_seconds;         /* host-to-device upload of the scene */
+  double render_seconds;         /* device time of all clpt_renderer_render() calls so far */
+  uint64_t device_bytes_bvh;     /* BVH nodes */
+  uint64_t device_bytes_geometry;/* triangle positions */
+  uint64_t device_bytes_shading; /* triangle indices, vertices, materials, lights */
+  uint64_t device_bytes_film;
+  char build_options[1024];      /* the -D options the kernel was built with */
+} clpt_render_stats;
+
+CLPT_API clpt_status clpt_renderer_get_stats(clpt_renderer renderer, clpt_render_stats* stats);
+
+/* ---- Reading and saving the image ---- */
+typedef enum clpt_tonemap {
+  CLPT_TONEMAP_CLAMP = 0,    /* linear, clipped to [0,1] */
+  CLPT_TONEMAP_REINHARD = 1, /* x / (1 + x) per channel */
+  CLPT_TONEMAP_ACES = 2      /* Narkowicz's fit of the ACES filmic curve */
+} clpt_tonemap;
+
+typedef struct clpt_image_settings {
+  float exposure_ev;        /* linear values are scaled by 2^exposure_ev before the curve (default 0) */
+  clpt_tonemap tonemap;     /* default CLPT_TONEMAP_CLAMP */
+  int transparent;          /* 1: alpha = coverage of geometry; 0: alpha = 1 (default) */
+} clpt_image_settings;
+
+CLPT_API void clpt_image_settings_default(clpt_image_settings* settings);
+
+/* Tonemaps a named curve; parses "clamp", "reinhard", "aces". */
+CLPT_API clpt_status clpt_tonemap_from_name(const char* name, clpt_tonemap* out);
+
+/* Linear RGBA, the mean over the samples so far, width × height × 4 floats, row 0 at the top. Alpha
+ * is the fraction of camera rays that hit geometry. `count` is the number of floats at rgba. */
+CLPT_API clpt_status clpt_renderer_read_linear(clpt_renderer renderer, float* rgba, size_t count);
+
+/* The raw film: per pixel radiance sum (rgb), alpha sum and sample count, for merging partial
+ * renders. sums: width × height × 4 floats; counts: width × height uint32 (either may be NULL). */
+CLPT_API clpt_status clpt_renderer_read_sums(clpt_renderer renderer, float* sums, uint32_t* counts,
+                                             size_t pixel_count);
+
+/* Tonemapped 8-bit RGBA: exposure, the curve, then the exact sRGB transfer function. settings may be
+ * NULL (defaults). `size` is the number of bytes at rgba (≥ width × height × 4). */
+CLPT_API clpt_status clpt_renderer_read_rgba8(clpt_renderer renderer,
+                                              const clpt_image_settings* settings, uint8_t* rgba,
+                                              size_t size);
+
+/* Saves the image; the format follows the extension: .png (tonemapped 8-bit RGBA, sRGB), .exr
+ * (linear float RGBA), .pfm (linear float RGB, bottom row first as the format defines). */
+CLPT_API clpt_status clpt_renderer_save(clpt_renderer renderer, const char* path,
+                                        const clpt_image_settings* settings);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* CLPT_CLPT_H */

@@ -1,0 +1,35 @@
+# ctest runs everything on the PoCL CPU device unless CLPT_TEST_DEVICE says otherwise
+# (e.g. CLPT_TEST_DEVICE=nvidia on the GPU machine). Kernel builds are shared between tests through
+# clpt's binary cache and PoCL's own cache, both under the build folder.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(CLPT_TEST_DEVICE "cpu" CACHE STRING "Device spec the test suite renders on (clpt --device syntax)")
+set(CLPT_TEST_CACHE_DIR ${CMAKE_BINARY_DIR}/test-cache)
+set(CLPT_TEST_ENV
+    "CLPT_TEST_DEVICE=${CLPT_TEST_DEVICE}"
+    "CLPT_KERNEL_WERROR=1"
+    "CLPT_TEST_CACHE_DIR=${CLPT_TEST_CACHE_DIR}/clpt"
+    "XDG_CACHE_HOME=${CLPT_TEST_CACHE_DIR}/xdg"
+    "POCL_CACHE_DIR=${CLPT_TEST_CACHE_DIR}/pocl")
+
+add_library(clpt_test_util INTERFACE)
+target_include_directories(clpt_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(clpt_test_util INTERFACE
+    CLPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CLPT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    CLPT_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+
+file(GLOB CLPT_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+foreach(src IN LISTS CLPT_UNIT_TESTS)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE clpt_lib clpt_test_util clpt_warnings GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}"
+                       DISCOVERY_TIMEOUT 60)
+endforeach()
+
+add_subdirectory(cli)
+if(CLPT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# CLI smoke tests (filled in with the CLI)
