@@ -1,0 +1,478 @@
+// host/scene — flattens a glTF node hierarchy into world-space triangles. Each mesh is decoded once
+// (local space, validated) and then instanced under every node that references it, so a grid of 64
+// helmets validates one helmet.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "scene/gltf_detail.h"
+
+namespace clpt::gltf_detail {
+namespace {
+
+constexpr uint64_t kMaxTriangles = uint64_t(1) << 31;   // the device layout indexes with int/uint
+constexpr uint64_t kMaxVertices = std::numeric_limits<uint32_t>::max();
+
+struct Instance {
+  int node;
+  glm::dmat4 world;
+};
+
+// A primitive in local space: what the file says, validated, assembled into a triangle list.
+struct LocalPrimitive {
+  bool surface = false;               // false: skipped (points, lines, no POSITION)
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;     // empty when the file has no NORMAL
+  std::vector<glm::uvec3> triangles;  // indices into positions, all in range
+  uint32_t material = 0;              // index into Scene::materials
+};
+
+bool finite3(const glm::dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+// Every element finite, else an error naming the accessor and the first bad element.
+void check_finite(const Context& ctx, const std::vector<glm::vec3>& v, const std::string& what) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!finite3(glm::dvec3(v[i])))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "element " + std::to_string(i) + " is NaN or infinite");
+}
+
+// Triangles of a strip or fan as the spec orders them (§3.7.2.1), so both keep the winding of
+// their first triangle: strip i is (v_i, v_{i+1+i%2}, v_{i+2-i%2}), fan i is (v_{i+1}, v_{i+2}, v_0).
+std::vector<glm::uvec3> assemble(int mode, const std::vector<uint32_t>& idx) {
+  std::vector<glm::uvec3> tris;
+  const size_t n = idx.size();
+  if (mode == TINYGLTF_MODE_TRIANGLES) {
+    tris.reserve(n / 3);
+    for (size_t i = 0; i + 2 < n; i += 3) tris.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
+  } else if (n >= 3) {
+    tris.reserve(n - 2);
+    for (size_t i = 0; i + 2 < n; ++i) {
+      if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+        const size_t odd = i % 2;
+        tris.emplace_back(idx[i], idx[i + 1 + odd], idx[i + 2 - odd]);
+      } else {
+        tris.emplace_back(idx[i + 1], idx[i + 2], idx[0]);
+      }
+    }
+  }
+  return tris;
+}
+
+class Builder {
+ public:
+  Builder(const Context& ctx, Scene& scene) : ctx_(ctx), scene_(scene) {}
+
+  void build() {
+    scene_.materials = convert_materials(ctx_);
+    file_materials_ = uint32_t(scene_.materials.size());
+    mesh_cache_.resize(ctx_.model.meshes.size());
+
+    const std::vector<Instance> instances = traverse(scene_roots());
+    collect_camera_and_lights(instances);
+    emit_geometry(instances);
+    finish();
+  }
+
+ private:
+  // ---- Node hierarchy ----
+
+  std::vector<int> scene_roots() const {
+    const tinygltf::Model& m = ctx_.model;
+    if (m.defaultScene >= 0 && size_t(m.defaultScene) >= m.scenes.size())
+      fail_at(ctx_, CLPT_ERROR_PARSE, "scene",
+              "default scene " + std::to_string(m.defaultScene) + " does not exist");
+    if (!m.scenes.empty()) return m.scenes[size_t(std::max(m.defaultScene, 0))].nodes;
+    // No scenes: every node that is nobody's child is a root.
+    std::vector<char> is_child(m.nodes.size(), 0);
+    for (const tinygltf::Node& n : m.nodes)
+      for (int c : n.children)
+        if (c >= 0 && size_t(c) < m.nodes.size()) is_child[size_t(c)] = 1;
+    std::vector<int> roots;
+    for (size_t i = 0; i < m.nodes.size(); ++i)
+      if (!is_child[i]) roots.push_back(int(i));
+    return roots;
+  }
+
+  glm::dmat4 local_transform(int index) const {
+    const tinygltf::Node& n = ctx_.model.nodes[size_t(index)];
+    const std::string what = describe("node", index, n.name);
+    auto check = [&](const std::vector<double>& v, size_t size, const char* field) {
+      if (!v.empty() && v.size() != size)
+        fail_at(ctx_, CLPT_ERROR_PARSE, what,
+                std::string(field) + " must have " + std::to_string(size) + " numbers");
+      for (double x : v)
+        if (!std::isfinite(x))
+          fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, what, std::string(field) + " is not finite");
+    };
+    check(n.matrix, 16, "matrix");
+    check(n.translation, 3, "translation");
+    check(n.rotation, 4, "rotation");
+    check(n.scale, 3, "scale");
+    if (!n.matrix.empty()) return glm::make_mat4(n.matrix.data());  // column-major, as glTF
+
+    glm::dmat4 t(1.0);
+    if (!n.translation.empty()) t = glm::translate(t, glm::make_vec3(n.translation.data()));
+    if (!n.rotation.empty()) {
+      // glTF stores x, y, z, w; glm::dquat's constructor takes w first.
+      glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+      const double len = glm::length(q);
+      if (!(len > 0.0)) fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, what, "rotation is a zero quaternion");
+      t = t * glm::mat4_cast(q / len);  // exporters round; renormalising keeps the basis rigid
+    }
+    if (!n.scale.empty()) t = glm::scale(t, glm::make_vec3(n.scale.data()));
+    return t;
+  }
+
+  // Pre-order walk (children in file order), so "the first camera" is the one met first. Explicit
+  // stack: a chain of 100k nodes must not overflow the call stack. glTF nodes form disjoint strict
+  // trees; a node met twice is an error, which also bounds the walk by the node count.
+  std::vector<Instance> traverse(const std::vector<int>& roots) const {
+    const auto& nodes = ctx_.model.nodes;
+    enum : uint8_t { kUnseen, kOnPath, kDone };
+    std::vector<uint8_t> state(nodes.size(), kUnseen);
+    std::vector<Instance> out;
+    struct Frame {
+      int node;
+      size_t next_child;
+      glm::dmat4 world;
+    };
+    std::vector<Frame> stack;
+    auto enter = [&](int node, const glm::dmat4& parent, const std::string& referrer) {
+      if (node < 0 || size_t(node) >= nodes.size())
+        fail_at(ctx_, CLPT_ERROR_PARSE, referrer,
+                "references node " + std::to_string(node) + ", which does not exist");
+      const std::string what = describe("node", node, nodes[size_t(node)].name);
+      if (state[size_t(node)] == kOnPath)
+        fail_at(ctx_, CLPT_ERROR_PARSE, what, "is its own ancestor (cycle in the node hierarchy)");
+      if (state[size_t(node)] == kDone)
+        fail_at(ctx_, CLPT_ERROR_PARSE, what,
+                "is reached twice in the scene (glTF nodes must form strict trees)");
+      state[size_t(node)] = kOnPath;
+      const glm::dmat4 world = parent * local_transform(node);
+      out.push_back({node, world});
+      stack.push_back({node, 0, world});
+    };
+    for (int root : roots) {
+      enter(root, glm::dmat4(1.0), "scene");
+      while (!stack.empty()) {
+        Frame& top = stack.back();
+        const tinygltf::Node& n = nodes[size_t(top.node)];
+        if (top.next_child < n.children.size()) {
+          const int child = n.children[top.next_child++];
+          // Copies: `top` dangles once enter() pushes.
+          const glm::dmat4 parent_world = top.world;
+          enter(child, parent_world, describe("node", top.node, n.name));
+        } else {
+          state[size_t(top.node)] = kDone;
+          stack.pop_back();
+        }
+      }
+    }
+    return out;
+  }
+
+  // ---- Camera and sun ----
+
+  void collect_camera_and_lights(const std::vector<Instance>& instances) {
+    size_t punctual = 0, extra_suns = 0;
+    for (const Instance& inst : instances) {
+      const tinygltf::Node& n = ctx_.model.nodes[size_t(inst.node)];
+      if (n.camera >= 0 && !scene_.has_camera) {
+        scene_.camera = convert_camera(ctx_, n.camera, inst.node, inst.world);
+        scene_.has_camera = true;
+      }
+      const int light = node_light(ctx_, inst.node);
+      if (light < 0) continue;
+      const std::string& type = ctx_.model.lights[size_t(light)].type;
+      if (type == "directional") {
+        if (scene_.has_sun) {
+          ++extra_suns;
+        } else {
+          scene_.sun = convert_sun(ctx_, light, inst.node, inst.world);
+          scene_.has_sun = true;
+        }
+      } else {
+        ++punctual;
+      }
+    }
+    if (punctual > 0)
+      scene_.warnings.push_back(std::to_string(punctual) +
+                                " point/spot light(s) (KHR_lights_punctual) ignored: not supported yet");
+    if (extra_suns > 0)
+      scene_.warnings.push_back(std::to_string(extra_suns) +
+                                " further directional light(s) ignored: only the first is the sun");
+  }
+
+  // ---- Meshes ----
+
+  const std::vector<LocalPrimitive>& mesh(int index) {
+    std::unique_ptr<std::vector<LocalPrimitive>>& slot = mesh_cache_[size_t(index)];
+    if (!slot) {
+      slot = std::make_unique<std::vector<LocalPrimitive>>();
+      const tinygltf::Mesh& m = ctx_.model.meshes[size_t(index)];
+      for (size_t p = 0; p < m.primitives.size(); ++p)
+        slot->push_back(decode_primitive(index, int(p)));
+    }
+    return *slot;
+  }
+
+  LocalPrimitive decode_primitive(int mesh_index, int prim_index) {
+    const tinygltf::Mesh& m = ctx_.model.meshes[size_t(mesh_index)];
+    const tinygltf::Primitive& prim = m.primitives[size_t(prim_index)];
+    const std::string where =
+        describe("mesh", mesh_index, m.name) + " primitive " + std::to_string(prim_index);
+    LocalPrimitive lp;
+
+    const int mode = prim.mode;  // tinygltf fills in the default, TRIANGLES
+    if (mode < TINYGLTF_MODE_POINTS || mode > TINYGLTF_MODE_TRIANGLE_FAN)
+      fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, where,
+              "mode " + std::to_string(mode) + " is not a glTF primitive mode");
+    if (mode < TINYGLTF_MODE_TRIANGLES) {
+      static const char* const kNames[] = {"POINTS", "LINES", "LINE_LOOP", "LINE_STRIP"};
+      if (skipped_lines_++ == 0) first_skipped_ = where + " (" + kNames[mode] + ")";
+      return lp;
+    }
+    const auto pos = prim.attributes.find("POSITION");
+    if (pos == prim.attributes.end()) {
+      scene_.warnings.push_back(where + ": no POSITION attribute, skipped");
+      return lp;
+    }
+    if (!prim.targets.empty()) has_morph_targets_ = true;
+
+    auto use = [&](const char* role, int accessor) {
+      return "accessor " + std::to_string(accessor) + " (" + role + " of " + where + ")";
+    };
+    const std::string pos_what = use("POSITION", pos->second);
+    lp.positions = read_vec3(ctx_, pos->second, "POSITION", kPositionComponents, pos_what);
+    check_finite(ctx_, lp.positions, pos_what);
+    const size_t vertex_count = lp.positions.size();
+
+    const auto nrm = prim.attributes.find("NORMAL");
+    if (nrm != prim.attributes.end()) {
+      const std::string what = use("NORMAL", nrm->second);
+      lp.normals = read_vec3(ctx_, nrm->second, "NORMAL", kNormalComponents, what);
+      check_finite(ctx_, lp.normals, what);
+      if (lp.normals.size() != vertex_count)
+        fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, what,
+                "count " + std::to_string(lp.normals.size()) + " differs from POSITION's " +
+                    std::to_string(vertex_count));
+    }
+
+    std::vector<uint32_t> indices;
+    if (prim.indices >= 0) {
+      const std::string what = use("indices", prim.indices);
+      indices = read_indices(ctx_, prim.indices, what);
+      for (size_t i = 0; i < indices.size(); ++i)
+        if (indices[i] >= vertex_count)
+          fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, what,
+                  "index " + std::to_string(indices[i]) + " at position " + std::to_string(i) +
+                      " is out of range (POSITION has " + std::to_string(vertex_count) +
+                      " vertices)");
+    } else {
+      indices.resize(vertex_count);
+      for (size_t i = 0; i < vertex_count; ++i) indices[i] = uint32_t(i);
+    }
+    if (mode == TINYGLTF_MODE_TRIANGLES && indices.size() % 3 != 0)
+      scene_.warnings.push_back(where + ": " + std::to_string(indices.size()) +
+                                " vertices is not a multiple of 3; the last " +
+                                std::to_string(indices.size() % 3) + " ignored");
+    lp.triangles = assemble(mode, indices);
+
+    if (prim.material >= 0) {
+      if (uint32_t(prim.material) >= file_materials_)
+        fail_at(ctx_, CLPT_ERROR_PARSE, where,
+                "references material " + std::to_string(prim.material) + ", which does not exist");
+      lp.material = uint32_t(prim.material);
+    } else {
+      lp.material = default_material_index();
+    }
+    lp.surface = true;
+    return lp;
+  }
+
+  uint32_t default_material_index() {
+    if (default_material_ == UINT32_MAX) {
+      default_material_ = uint32_t(scene_.materials.size());
+      scene_.materials.push_back(default_material());
+    }
+    return default_material_;
+  }
+
+  // ---- World-space triangles ----
+
+  void emit_geometry(const std::vector<Instance>& instances) {
+    // Decode every referenced mesh first, so the limits are checked and the arrays reserved
+    // before anything is appended.
+    uint64_t triangles = 0, vertices = 0;
+    for (const Instance& inst : instances) {
+      const tinygltf::Node& n = ctx_.model.nodes[size_t(inst.node)];
+      if (n.skin >= 0) has_skins_ = true;
+      if (n.mesh < 0) continue;
+      if (size_t(n.mesh) >= ctx_.model.meshes.size())
+        fail_at(ctx_, CLPT_ERROR_PARSE, describe("node", inst.node, n.name),
+                "references mesh " + std::to_string(n.mesh) + ", which does not exist");
+      for (const LocalPrimitive& lp : mesh(n.mesh)) {
+        triangles += lp.triangles.size();
+        vertices += lp.normals.empty() ? 3 * lp.triangles.size() : lp.positions.size();
+      }
+    }
+    if (triangles > kMaxTriangles)
+      fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, "scene",
+              std::to_string(triangles) + " triangles exceed clpt's limit of 2^31");
+    if (vertices > kMaxVertices)
+      fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, "scene",
+              std::to_string(vertices) + " vertices exceed clpt's limit of 2^32 - 1");
+    scene_.positions.reserve(size_t(vertices));
+    scene_.normals.reserve(size_t(vertices));
+    scene_.triangles.reserve(size_t(triangles));
+    scene_.triangle_materials.reserve(size_t(triangles));
+
+    for (const Instance& inst : instances) {
+      const int mesh_index = ctx_.model.nodes[size_t(inst.node)].mesh;
+      if (mesh_index < 0) continue;
+      for (const LocalPrimitive& lp : mesh(mesh_index))
+        if (lp.surface) emit(lp, inst);
+    }
+  }
+
+  void emit(const LocalPrimitive& lp, const Instance& inst) {
+    const glm::dmat3 m3(inst.world);
+    const double det = glm::determinant(m3);
+    // A mirroring transform reverses the winding; swapping two corners restores "counter-clockwise
+    // seen from outside", so the geometric normal keeps agreeing with the shading normals.
+    const bool flip = det < 0.0;
+    // A singular transform has no inverse-transpose: such instances get flat normals, which are
+    // exact for whatever survives of them (a flattened mesh is planar).
+    const bool file_normals = !lp.normals.empty() && det != 0.0 && std::isfinite(det);
+    // The pre-pass counted file-normal meshes as welded; a singular instance of one unwelds.
+    const uint64_t added = file_normals ? lp.positions.size() : 3 * uint64_t(lp.triangles.size());
+    if (scene_.positions.size() + added > kMaxVertices)
+      fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, "scene", "more vertices than clpt's limit of 2^32 - 1");
+
+    world_.resize(lp.positions.size());
+    for (size_t i = 0; i < lp.positions.size(); ++i) {
+      const glm::dvec3 p(inst.world * glm::dvec4(glm::dvec3(lp.positions[i]), 1.0));
+      world_[i] = glm::vec3(p);
+      if (!finite3(glm::dvec3(world_[i])))
+        fail_at(ctx_, CLPT_ERROR_INVALID_SCENE,
+                describe("node", inst.node, ctx_.model.nodes[size_t(inst.node)].name),
+                "world transform makes vertex " + std::to_string(i) + " non-finite");
+    }
+
+    // Area test on the stored float positions, in double: exactly what the renderer will see.
+    auto face = [&](const glm::uvec3& t, glm::dvec3& cross_out) {
+      const glm::dvec3 a(world_[t.x]), b(world_[t.y]), c(world_[t.z]);
+      cross_out = glm::cross(b - a, c - a);
+      const double len = glm::length(cross_out);
+      return len > 0.0 && std::isfinite(len);
+    };
+
+    if (!file_normals) {
+      // No NORMAL: unweld, each triangle its own three vertices carrying the face normal.
+      for (glm::uvec3 t : lp.triangles) {
+        if (flip) std::swap(t.y, t.z);
+        glm::dvec3 cr;
+        if (!face(t, cr)) {
+          ++scene_.degenerate_triangles;
+          continue;
+        }
+        const glm::vec3 n(glm::normalize(cr));
+        const uint32_t base = uint32_t(scene_.positions.size());
+        for (int k = 0; k < 3; ++k) {
+          scene_.positions.push_back(world_[t[k]]);
+          scene_.normals.push_back(n);
+        }
+        scene_.triangles.emplace_back(base, base + 1, base + 2);
+        scene_.triangle_materials.push_back(lp.material);
+      }
+      return;
+    }
+
+    const glm::dmat3 normal_matrix = glm::transpose(glm::inverse(m3));
+    const uint32_t base = uint32_t(scene_.positions.size());
+    scene_.positions.insert(scene_.positions.end(), world_.begin(), world_.end());
+    bool zero_normals = false;
+    for (const glm::vec3& ln : lp.normals) {
+      const glm::dvec3 n = normal_matrix * glm::dvec3(ln);
+      const double len = glm::length(n);
+      if (len > 0.0 && std::isfinite(len)) {
+        scene_.normals.emplace_back(n / len);
+      } else {
+        scene_.normals.emplace_back(0.0f);  // replaced by the adjacent faces' normal below
+        zero_normals = true;
+      }
+    }
+    std::vector<glm::dvec3> replacement(zero_normals ? lp.normals.size() : 0, glm::dvec3(0.0));
+    for (glm::uvec3 t : lp.triangles) {
+      if (flip) std::swap(t.y, t.z);
+      glm::dvec3 cr;
+      if (!face(t, cr)) {
+        ++scene_.degenerate_triangles;
+        continue;
+      }
+      scene_.triangles.emplace_back(t + base);
+      scene_.triangle_materials.push_back(lp.material);
+      if (zero_normals)
+        for (int k = 0; k < 3; ++k)
+          if (scene_.normals[base + t[k]] == glm::vec3(0.0f)) replacement[t[k]] += cr;
+    }
+    // A zero normal becomes its faces' area-weighted normal (for a vertex of one face: that face's
+    // normal); a vertex no surviving face uses gets any unit vector, it is never shaded.
+    for (size_t i = 0; i < replacement.size(); ++i) {
+      glm::vec3& n = scene_.normals[base + i];
+      if (n != glm::vec3(0.0f)) continue;
+      const double len = glm::length(replacement[i]);
+      n = len > 0.0 ? glm::vec3(replacement[i] / len) : glm::vec3(0.0f, 0.0f, 1.0f);
+    }
+  }
+
+  // ---- Summary ----
+
+  void finish() {
+    if (skipped_lines_ > 0)
+      scene_.warnings.push_back(std::to_string(skipped_lines_) +
+                                " point/line primitive(s) skipped (only triangles are rendered), "
+                                "first: " + first_skipped_);
+    if (has_morph_targets_)
+      scene_.warnings.push_back("morph targets ignored: meshes are rendered in their base shape");
+    if (has_skins_)
+      scene_.warnings.push_back("skins ignored: skinned meshes are rendered in their bind pose");
+    if (scene_.triangles.empty()) scene_.warnings.push_back("the scene has no triangles");
+
+    if (!scene_.positions.empty()) {
+      glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+      for (const glm::vec3& p : scene_.positions) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+      }
+      scene_.bounds_min = lo;
+      scene_.bounds_max = hi;
+    }
+    if (!scene_.has_camera) scene_.camera = default_camera(scene_.bounds_min, scene_.bounds_max);
+  }
+
+  const Context& ctx_;
+  Scene& scene_;
+  uint32_t file_materials_ = 0;
+  uint32_t default_material_ = UINT32_MAX;
+  std::vector<std::unique_ptr<std::vector<LocalPrimitive>>> mesh_cache_;
+  std::vector<glm::vec3> world_;  // scratch: one primitive's world positions
+  size_t skipped_lines_ = 0;
+  std::string first_skipped_;
+  bool has_morph_targets_ = false;
+  bool has_skins_ = false;
+};
+
+}  // namespace
+
+void build_scene(const Context& ctx, Scene& scene) { Builder(ctx, scene).build(); }
+
+}  // namespace clpt::gltf_detail

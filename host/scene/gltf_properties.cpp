@@ -1,0 +1,193 @@
+// host/scene — glTF materials, cameras and KHR_lights_punctual lights → Scene types. Values outside
+// the ranges the spec allows are errors, not clamped: a roughness of 7 or a NaN colour means the
+// exporter is broken, and a silently "fixed" value would render something nobody asked for.
+#include <cmath>
+#include <cstdio>
+
+#include "scene/gltf_detail.h"
+
+namespace clpt::gltf_detail {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+void check_unit(const Context& ctx, const std::string& what, const std::string& field, double v) {
+  if (!(v >= 0.0 && v <= 1.0))  // false for NaN too
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, field + " " + number(v) + " is outside [0, 1]");
+}
+
+void check_non_negative(const Context& ctx, const std::string& what, const std::string& field,
+                        double v) {
+  if (!(v >= 0.0 && std::isfinite(v)))
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+            field + " " + number(v) + " is not a finite number >= 0");
+}
+
+// A unit vector from a transformed direction, or an error naming the node when the transform
+// collapses or overflows it.
+glm::dvec3 unit_direction(const Context& ctx, const glm::dvec3& v, int node, const char* purpose) {
+  const double len = glm::length(v);
+  if (!(len > 0.0) || !std::isfinite(len))
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE,
+            describe("node", node, ctx.model.nodes[size_t(node)].name),
+            std::string("world transform is degenerate for its ") + purpose);
+  return v / len;
+}
+
+}  // namespace
+
+SceneMaterial default_material() {
+  SceneMaterial m;
+  m.name = "default";
+  return m;  // SceneMaterial's initialisers are the glTF defaults
+}
+
+std::vector<SceneMaterial> convert_materials(const Context& ctx) {
+  std::vector<SceneMaterial> out;
+  out.reserve(ctx.model.materials.size());
+  for (size_t i = 0; i < ctx.model.materials.size(); ++i) {
+    const tinygltf::Material& src = ctx.model.materials[i];
+    const std::string what = describe("material", int(i), src.name);
+    SceneMaterial m;
+    m.name = src.name.empty() ? "material " + std::to_string(i) : src.name;
+
+    const auto& pbr = src.pbrMetallicRoughness;
+    if (!pbr.baseColorFactor.empty()) {
+      if (pbr.baseColorFactor.size() != 4)
+        fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "baseColorFactor must have 4 components");
+      for (int c = 0; c < 4; ++c) {
+        check_unit(ctx, what, "baseColorFactor[" + std::to_string(c) + "]",
+                   pbr.baseColorFactor[size_t(c)]);
+        m.base_color[c] = float(pbr.baseColorFactor[size_t(c)]);
+      }
+    }
+    check_unit(ctx, what, "metallicFactor", pbr.metallicFactor);
+    check_unit(ctx, what, "roughnessFactor", pbr.roughnessFactor);
+    m.metallic = float(pbr.metallicFactor);
+    m.roughness = float(pbr.roughnessFactor);
+
+    glm::dvec3 emissive(0.0);
+    if (!src.emissiveFactor.empty()) {
+      if (src.emissiveFactor.size() != 3)
+        fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "emissiveFactor must have 3 components");
+      for (int c = 0; c < 3; ++c) {
+        check_unit(ctx, what, "emissiveFactor[" + std::to_string(c) + "]",
+                   src.emissiveFactor[size_t(c)]);
+        emissive[c] = src.emissiveFactor[size_t(c)];
+      }
+    }
+    double strength = 1.0;
+    const auto ext = src.extensions.find("KHR_materials_emissive_strength");
+    if (ext != src.extensions.end() && ext->second.Has("emissiveStrength")) {
+      const tinygltf::Value& v = ext->second.Get("emissiveStrength");
+      if (!v.IsNumber())
+        fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+                "KHR_materials_emissive_strength.emissiveStrength is not a number");
+      strength = v.GetNumberAsDouble();
+      check_non_negative(ctx, what, "KHR_materials_emissive_strength.emissiveStrength", strength);
+    }
+    m.emission = glm::vec3(emissive * strength);
+    m.double_sided = src.doubleSided;
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+SceneCamera convert_camera(const Context& ctx, int camera_index, int node,
+                           const glm::dmat4& world) {
+  const std::string node_what = describe("node", node, ctx.model.nodes[size_t(node)].name);
+  if (camera_index < 0 || size_t(camera_index) >= ctx.model.cameras.size())
+    fail_at(ctx, CLPT_ERROR_PARSE, node_what,
+            "references camera " + std::to_string(camera_index) + ", which does not exist");
+  const tinygltf::Camera& src = ctx.model.cameras[size_t(camera_index)];
+  const std::string what = describe("camera", camera_index, src.name);
+
+  SceneCamera cam;
+  // glTF cameras look down local −Z with +Y up. Normalising and re-orthogonalising removes scale
+  // (and the shear a non-uniformly scaled parent may add).
+  const glm::dvec3 position(world * glm::dvec4(0.0, 0.0, 0.0, 1.0));
+  const glm::dvec3 forward =
+      unit_direction(ctx, glm::dvec3(world * glm::dvec4(0.0, 0.0, -1.0, 0.0)), node, "camera");
+  const glm::dvec3 up_raw(world * glm::dvec4(0.0, 1.0, 0.0, 0.0));
+  const glm::dvec3 up =
+      unit_direction(ctx, up_raw - glm::dot(up_raw, forward) * forward, node, "camera");
+  if (!std::isfinite(position.x) || !std::isfinite(position.y) || !std::isfinite(position.z))
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, node_what, "camera position is not finite");
+  cam.position = glm::vec3(position);
+  cam.forward = glm::vec3(forward);
+  cam.up = glm::vec3(up);
+
+  if (src.type == "perspective") {
+    const double yfov = src.perspective.yfov;
+    if (!(yfov > 0.0 && yfov < kPi))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "perspective.yfov " + number(yfov) + " is outside (0, pi)");
+    const double aspect = src.perspective.aspectRatio;
+    if (!(aspect >= 0.0 && std::isfinite(aspect)))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "perspective.aspectRatio " + number(aspect) + " is not a finite number > 0");
+    cam.projection = Projection::Perspective;
+    cam.yfov = float(yfov);
+    cam.aspect_ratio = float(aspect);
+  } else if (src.type == "orthographic") {
+    // The spec forbids 0 and discourages negative magnifications; a negative one would only
+    // mirror the image, so its magnitude is used.
+    const double ymag = std::fabs(src.orthographic.ymag);
+    if (!(ymag > 0.0 && std::isfinite(ymag)))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "orthographic.ymag " + number(src.orthographic.ymag) + " must be finite and non-zero");
+    const double xmag = std::fabs(src.orthographic.xmag);
+    cam.projection = Projection::Orthographic;
+    cam.ymag = float(ymag);
+    cam.aspect_ratio = (xmag > 0.0 && std::isfinite(xmag)) ? float(xmag / ymag) : 0.0f;
+  } else {
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "unknown camera type '" + src.type + "'");
+  }
+  return cam;
+}
+
+int node_light(const Context& ctx, int node) {
+  const tinygltf::Node& n = ctx.model.nodes[size_t(node)];
+  const auto ext = n.extensions.find("KHR_lights_punctual");
+  if (ext == n.extensions.end() || !ext->second.Has("light")) return -1;
+  const tinygltf::Value& v = ext->second.Get("light");
+  // Range-checked as a double first: casting an out-of-range double to int is undefined.
+  const double index = v.IsNumber() ? v.GetNumberAsDouble() : -1.0;
+  const bool valid = index >= 0.0 && index < double(ctx.model.lights.size()) &&
+                     index == std::floor(index);
+  const int light = valid ? int(index) : -1;
+  if (!valid)
+    fail_at(ctx, CLPT_ERROR_PARSE, describe("node", node, n.name),
+            "KHR_lights_punctual.light does not name an existing light");
+  return light;
+}
+
+SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& world) {
+  const tinygltf::Light& src = ctx.model.lights[size_t(light)];
+  const std::string what = describe("light", light, src.name);
+  glm::dvec3 color(1.0);
+  if (!src.color.empty()) {
+    if (src.color.size() != 3)
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "color must have 3 components");
+    for (int c = 0; c < 3; ++c) {
+      check_non_negative(ctx, what, "color[" + std::to_string(c) + "]", src.color[size_t(c)]);
+      color[c] = src.color[size_t(c)];
+    }
+  }
+  check_non_negative(ctx, what, "intensity", src.intensity);
+
+  SceneSun sun;
+  // The light travels along the node's local −Z; the scene stores the direction towards the sun.
+  sun.direction = glm::vec3(
+      unit_direction(ctx, glm::dvec3(world * glm::dvec4(0.0, 0.0, 1.0, 0.0)), node, "light"));
+  sun.irradiance = glm::vec3(color * src.intensity);
+  return sun;
+}
+
+}  // namespace clpt::gltf_detail
