@@ -1,6 +1,6 @@
 # Embeds files into a C++ source as byte arrays, so an installed clpt needs no source tree.
 # Run as a script:
-#   cmake -DOUTPUT=out.cpp -DBASE_DIR=dir -DSYMBOL=name -DFILES="a.cl;shared/b.h" -P embed_files.cmake
+#   cmake -DOUTPUT=out.cpp -DBASE_DIR=dir -DSYMBOL=name -DFILES="a.cl|shared/b.h" -P embed_files.cmake
 # Generates:  const clpt::EmbeddedFile name[] = {{"a.cl", data, size}, ...}; and name_count.
 # Paths in FILES are relative to BASE_DIR and become the names the files are looked up by.
 cmake_minimum_required(VERSION 3.25)
@@ -10,6 +10,7 @@ foreach(var OUTPUT BASE_DIR SYMBOL FILES)
   endif()
 endforeach()
 
+string(REPLACE "|" ";" FILES "${FILES}")
 set(body "")
 set(table "")
 set(i 0)

@@ -17,13 +17,15 @@ set(CLPT_KERNEL_ABS "")
 foreach(f IN LISTS CLPT_KERNEL_FILES)
   list(APPEND CLPT_KERNEL_ABS ${PROJECT_SOURCE_DIR}/kernels/${f})
 endforeach()
+# The file list travels as one "|"-separated argument (a ";" would end the shell command).
+string(REPLACE ";" "|" CLPT_KERNEL_FILES_ARG "${CLPT_KERNEL_FILES}")
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
           -DBASE_DIR=${PROJECT_SOURCE_DIR}/kernels -DSYMBOL=kEmbeddedKernels
-          "-DFILES=${CLPT_KERNEL_FILES}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+          "-DFILES=${CLPT_KERNEL_FILES_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${CLPT_KERNEL_ABS} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding kernel sources")
+  COMMENT "Embedding kernel sources" VERBATIM)
 
 file(GLOB CLPT_DATA_FILES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/data
      ${CMAKE_CURRENT_SOURCE_DIR}/data/*.gltf)
@@ -31,13 +33,14 @@ set(CLPT_DATA_ABS "")
 foreach(f IN LISTS CLPT_DATA_FILES)
   list(APPEND CLPT_DATA_ABS ${CMAKE_CURRENT_SOURCE_DIR}/data/${f})
 endforeach()
+string(REPLACE ";" "|" CLPT_DATA_FILES_ARG "${CLPT_DATA_FILES}")
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
           -DBASE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data -DSYMBOL=kEmbeddedData
-          "-DFILES=${CLPT_DATA_FILES}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+          "-DFILES=${CLPT_DATA_FILES_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${CLPT_DATA_ABS} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding data files")
+  COMMENT "Embedding data files" VERBATIM)
 
 # ---- Stages ----
 clpt_module(clpt_core core ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp

@@ -1,2 +1,301 @@
-// Placeholder until the CLI lands.
-int main() { return 0; }
+// clpt — the command-line client of the C API: `clpt render`, `clpt info`.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "clpt/clpt.h"
+
+namespace {
+
+// The renderer a SIGINT/SIGTERM should stop; clpt_renderer_cancel is async-signal-safe.
+clpt_renderer volatile g_active = nullptr;
+volatile std::sig_atomic_t g_interrupted = 0;
+
+void on_signal(int) {
+  g_interrupted = 1;
+  if (g_active) clpt_renderer_cancel(g_active);
+}
+
+int error(const std::string& msg) {
+  std::fprintf(stderr, "clpt: error: %s\n", msg.c_str());
+  return 1;
+}
+
+const char* kMainHelp =
+    "usage: clpt <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  render [SCENE]   render a glTF/GLB scene (default: the built-in Cornell box) to an image\n"
+    "  info             list OpenCL platforms and devices\n"
+    "  help             this text\n"
+    "\n"
+    "`clpt <command> --help` describes a command's options.\n";
+
+const char* kRenderHelp =
+    "usage: clpt render [SCENE] [options]\n"
+    "\n"
+    "Renders SCENE (.gltf or .glb; without it, the built-in Cornell box) and writes the image.\n"
+    "\n"
+    "options:\n"
+    "  -o, --output FILE    output image: .png (tonemapped sRGB), .exr (linear float), .pfm\n"
+    "                       (linear float); default clpt.png\n"
+    "  --spp N              samples per pixel (default 256)\n"
+    "  --width W            image width in pixels (default 512)\n"
+    "  --height H           image height in pixels (default 512)\n"
+    "  --device D           gpu, cpu, an index from `clpt info`, or part of a device name\n"
+    "                       (default: the first GPU, else the CPU)\n"
+    "  --seed S             random seed; the same seed gives the same image (default 0)\n"
+    "  --max-depth D        maximum scattering events per path (default 16; 1 = direct light)\n"
+    "  --exposure EV        exposure in stops for PNG output (default 0)\n"
+    "  --tonemap NAME       clamp, reinhard or aces for PNG output (default clamp)\n"
+    "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
+    "  --transparent        PNG alpha = coverage of geometry instead of opaque\n"
+    "  --cache-dir DIR      kernel binary cache folder (default $XDG_CACHE_HOME/clpt); '' disables\n"
+    "  -q, --quiet          no progress output\n"
+    "  -h, --help           this text\n"
+    "\n"
+    "Ctrl-C finishes the launch in flight, writes the image accumulated so far and exits 130.\n";
+
+const char* kInfoHelp =
+    "usage: clpt info\n"
+    "\n"
+    "Lists OpenCL platforms and devices: index (for --device), name, type, compute units, memory,\n"
+    "OpenCL C version and driver.\n";
+
+bool parse_uint(const std::string& s, uint32_t min, uint32_t max, uint32_t* out) {
+  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 10) return false;
+  unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
+  if (v < min || v > max) return false;
+  *out = static_cast<uint32_t>(v);
+  return true;
+}
+
+bool parse_float(const std::string& s, float* out) {
+  char* end = nullptr;
+  float v = std::strtof(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !(v == v) || v > 1e30f || v < -1e30f) return false;
+  *out = v;
+  return true;
+}
+
+std::string format_duration(double s) {
+  char buf[32];
+  if (s < 60) std::snprintf(buf, sizeof(buf), "%.1fs", s);
+  else std::snprintf(buf, sizeof(buf), "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+  return buf;
+}
+
+struct Context {
+  clpt_context ctx = nullptr;
+  clpt_scene scene = nullptr;
+  clpt_renderer renderer = nullptr;
+  ~Context() {
+    g_active = nullptr;
+    clpt_renderer_release(renderer);
+    clpt_scene_release(scene);
+    clpt_context_release(ctx);
+  }
+};
+
+int cmd_info(int argc, char** argv) {
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "-h" || a == "--help") {
+      std::fputs(kInfoHelp, stdout);
+      return 0;
+    }
+    return error("info: unknown option '" + a + "' (see clpt info --help)");
+  }
+  Context c;
+  if (clpt_context_create(nullptr, &c.ctx) != CLPT_OK) return error("cannot create a context");
+  uint32_t n = 0;
+  clpt_device_count(c.ctx, &n);
+  std::printf("clpt %s\n", clpt_version());
+  if (n == 0) {
+    std::printf("no OpenCL devices found (is an ICD installed? e.g. apt-get install pocl-opencl-icd)\n");
+    return 1;
+  }
+  uint32_t def = 0;
+  bool has_def = clpt_device_select(c.ctx, nullptr, &def) == CLPT_OK;
+  int last_platform = -1;
+  for (uint32_t i = 0; i < n; ++i) {
+    clpt_device_info d;
+    clpt_device_get_info(c.ctx, i, &d);
+    if (static_cast<int>(d.platform_index) != last_platform) {
+      std::printf("platform %u: %s (%s)\n", d.platform_index, d.platform, d.platform_version);
+      last_platform = static_cast<int>(d.platform_index);
+    }
+    const char* type = d.type == CLPT_DEVICE_GPU ? "gpu" : d.type == CLPT_DEVICE_CPU ? "cpu" : "other";
+    std::printf("  device %u%s: %s [%s]\n", i, has_def && def == i ? " (default)" : "", d.name, type);
+    std::printf("    vendor %s, %u compute units, %.2f GiB memory, max allocation %.2f GiB\n", d.vendor,
+                d.compute_units, d.global_memory_bytes / 1073741824.0, d.max_allocation_bytes / 1073741824.0);
+    std::printf("    %s, driver %s\n", d.opencl_c_version, d.driver_version);
+  }
+  return 0;
+}
+
+int cmd_render(int argc, char** argv) {
+  std::string scene_path, output = "clpt.png", device, cache_dir;
+  bool have_cache_dir = false, quiet = false;
+  uint32_t spp = 256;
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  clpt_image_settings is;
+  clpt_image_settings_default(&is);
+
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    auto value = [&](std::string* v) {
+      if (i + 1 >= argc) return false;
+      *v = argv[++i];
+      return true;
+    };
+    std::string v;
+    if (a == "-h" || a == "--help") {
+      std::fputs(kRenderHelp, stdout);
+      return 0;
+    } else if (a == "-q" || a == "--quiet") {
+      quiet = true;
+    } else if (a == "--transparent") {
+      is.transparent = 1;
+    } else if (a == "-o" || a == "--output") {
+      if (!value(&output) || output.empty()) return error("render: " + a + " needs a file name");
+    } else if (a == "--spp") {
+      if (!value(&v) || !parse_uint(v, 1, 1u << 30, &spp)) return error("render: --spp needs an integer 1…2^30");
+    } else if (a == "--width") {
+      if (!value(&v) || !parse_uint(v, 1, 32768, &rs.width)) return error("render: --width needs an integer 1…32768");
+    } else if (a == "--height") {
+      if (!value(&v) || !parse_uint(v, 1, 32768, &rs.height)) return error("render: --height needs an integer 1…32768");
+    } else if (a == "--seed") {
+      if (!value(&v) || !parse_uint(v, 0, 0xffffffffu, &rs.seed)) return error("render: --seed needs an integer 0…4294967295");
+    } else if (a == "--max-depth") {
+      if (!value(&v) || !parse_uint(v, 0, 1024, &rs.max_depth)) return error("render: --max-depth needs an integer 0…1024");
+    } else if (a == "--exposure") {
+      if (!value(&v) || !parse_float(v, &is.exposure_ev)) return error("render: --exposure needs a number");
+    } else if (a == "--tonemap") {
+      if (!value(&v) || clpt_tonemap_from_name(v.c_str(), &is.tonemap) != CLPT_OK)
+        return error("render: --tonemap needs clamp, reinhard or aces");
+    } else if (a == "--background") {
+      float c[3];
+      if (!value(&v) || std::sscanf(v.c_str(), "%f,%f,%f", &c[0], &c[1], &c[2]) != 3 || c[0] < 0 || c[1] < 0 || c[2] < 0)
+        return error("render: --background needs R,G,B (non-negative numbers)");
+      std::copy(c, c + 3, rs.background);
+    } else if (a == "--device") {
+      if (!value(&device)) return error("render: --device needs a value (gpu, cpu, index or name)");
+    } else if (a == "--cache-dir") {
+      if (!value(&cache_dir)) return error("render: --cache-dir needs a folder");
+      have_cache_dir = true;
+    } else if (!a.empty() && a[0] == '-') {
+      return error("render: unknown option '" + a + "' (see clpt render --help)");
+    } else if (scene_path.empty()) {
+      scene_path = a;
+    } else {
+      return error("render: more than one scene given ('" + scene_path + "', '" + a + "')");
+    }
+  }
+  std::string ext = output.size() >= 4 ? output.substr(output.size() - 4) : "";
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  if (ext != ".png" && ext != ".exr" && ext != ".pfm")
+    return error("render: output '" + output + "' must end in .png, .exr or .pfm");
+
+  Context c;
+  clpt_context_options co;
+  clpt_context_options_default(&co);
+  if (have_cache_dir) co.cache_dir = cache_dir.c_str();
+  if (clpt_context_create(&co, &c.ctx) != CLPT_OK) return error("cannot create a context");
+  clpt_status st = scene_path.empty() ? clpt_scene_load_default(c.ctx, &c.scene)
+                                      : clpt_scene_load_file(c.ctx, scene_path.c_str(), &c.scene);
+  if (st != CLPT_OK) return error(clpt_context_last_error(c.ctx));
+  uint32_t device_index = 0;
+  if (clpt_device_select(c.ctx, device.c_str(), &device_index) != CLPT_OK)
+    return error(clpt_context_last_error(c.ctx));
+  if (clpt_renderer_create(c.ctx, c.scene, static_cast<int32_t>(device_index), &rs, &c.renderer) != CLPT_OK)
+    return error(clpt_context_last_error(c.ctx));
+
+  clpt_device_info di;
+  clpt_device_get_info(c.ctx, device_index, &di);
+  const bool progress = !quiet && isatty(STDERR_FILENO);
+  if (!quiet) {
+    clpt_scene_info si;
+    clpt_scene_get_info(c.scene, &si);
+    std::fprintf(stderr, "clpt: %s: %llu triangles, %ux%u, %u spp on %s\n",
+                 scene_path.empty() ? "default scene (Cornell box)" : scene_path.c_str(),
+                 static_cast<unsigned long long>(si.triangle_count), rs.width, rs.height, spp, di.name);
+  }
+
+  // Render in batches of about a quarter second so the progress bar moves and Ctrl-C is prompt.
+  g_active = c.renderer;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  auto t0 = std::chrono::steady_clock::now();
+  uint32_t done = 0, batch = 1;
+  bool cancelled = false;
+  while (done < spp && !g_interrupted) {
+    uint32_t n = std::min(batch, spp - done);
+    auto b0 = std::chrono::steady_clock::now();
+    st = clpt_renderer_render(c.renderer, n);
+    clpt_renderer_sample_count(c.renderer, &done);
+    if (st == CLPT_ERROR_CANCELLED) {
+      cancelled = true;
+      break;
+    }
+    if (st != CLPT_OK) {
+      g_active = nullptr;
+      return error(clpt_renderer_last_error(c.renderer));
+    }
+    double bt = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
+    if (bt < 0.25) batch = std::min<uint32_t>(batch * 2, 1u << 20);
+    double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (progress) {
+      double rate = done / std::max(elapsed, 1e-9);
+      double msps = rate * rs.width * rs.height / 1e6;
+      int bar = static_cast<int>(30.0 * done / spp);
+      std::fprintf(stderr, "\r[%-30s] %u/%u spp  %.2f Msamples/s  ETA %s   ", std::string(bar, '#').c_str(),
+                   done, spp, msps, format_duration((spp - done) / std::max(rate, 1e-9)).c_str());
+    }
+  }
+  g_active = nullptr;
+  cancelled = cancelled || g_interrupted;
+  double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (progress) std::fputc('\n', stderr);
+
+  if (done > 0 || !cancelled) {
+    if (clpt_renderer_save(c.renderer, output.c_str(), &is) != CLPT_OK)
+      return error(clpt_renderer_last_error(c.renderer));
+  }
+  if (!quiet) {
+    std::fprintf(stderr, "clpt: %s %u spp in %s (%.2f Msamples/s)%s\n",
+                 cancelled ? "interrupted after" : "rendered", done, format_duration(elapsed).c_str(),
+                 done * double(rs.width) * rs.height / std::max(elapsed, 1e-9) / 1e6,
+                 done > 0 ? (", wrote " + output).c_str() : ", nothing written");
+  }
+  return cancelled ? 130 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    // No command: render the default scene with the defaults.
+    return cmd_render(0, argv + 1);
+  }
+  std::string cmd = argv[1];
+  if (cmd == "render") return cmd_render(argc - 2, argv + 2);
+  if (cmd == "info") return cmd_info(argc - 2, argv + 2);
+  if (cmd == "help" || cmd == "-h" || cmd == "--help") {
+    std::fputs(kMainHelp, stdout);
+    return 0;
+  }
+  if (cmd == "--version") {
+    std::printf("clpt %s\n", clpt_version());
+    return 0;
+  }
+  return error("unknown command '" + cmd + "' (see clpt --help)");
+}

@@ -1,1 +1,44 @@
-# CLI smoke tests (filled in with the CLI)
+# CLI smoke tests: the `clpt` binary as a user runs it. Each test runs tests/cli/check.cmake, which
+# runs a command and checks its exit code, a regex on its output and the files it must write.
+set(CLI_OUT ${CMAKE_BINARY_DIR}/test-output/cli)
+file(MAKE_DIRECTORY ${CLI_OUT})
+set(CHECK ${CMAKE_CURRENT_SOURCE_DIR}/check.cmake)
+set(CLPT_BIN $<TARGET_FILE:clpt>)
+set(DEV --device ${CLPT_TEST_DEVICE})
+
+function(clpt_cli_test name)
+  cmake_parse_arguments(T "" "EXIT;REGEX;WRITES;TRUNCATE" "ARGS" ${ARGN})
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${CLPT_BIN};${T_ARGS}" -DEXIT=${T_EXIT} "-DREGEX=${T_REGEX}"
+                   -DWRITES=${T_WRITES} -DTRUNCATE=${T_TRUNCATE} -P ${CHECK})
+  set_tests_properties(cli.${name} PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")
+endfunction()
+
+clpt_cli_test(help EXIT 0 REGEX "usage: clpt" ARGS --help)
+clpt_cli_test(render_help EXIT 0 REGEX "--max-depth" ARGS render --help)
+clpt_cli_test(info EXIT 0 REGEX "device 0" ARGS info)
+clpt_cli_test(default_scene EXIT 0 WRITES ${CLI_OUT}/default.png
+              ARGS render -o ${CLI_OUT}/default.png --spp 4 --width 64 --height 64 ${DEV})
+clpt_cli_test(glb_to_exr EXIT 0 WRITES ${CLI_OUT}/glb.exr
+              ARGS render ${PROJECT_SOURCE_DIR}/tests/data/cornell_box.glb -o ${CLI_OUT}/glb.exr
+                   --spp 2 --width 32 --height 24 --quiet ${DEV})
+clpt_cli_test(gltf_to_pfm EXIT 0 WRITES ${CLI_OUT}/gltf.pfm
+              ARGS render ${PROJECT_SOURCE_DIR}/host/data/cornell_box.gltf -o ${CLI_OUT}/gltf.pfm
+                   --spp 2 --width 32 --height 32 --max-depth 4 --seed 7 --exposure 1 --quiet ${DEV})
+clpt_cli_test(missing_file EXIT 1 REGEX "no/such/scene.gltf"
+              ARGS render ${CLI_OUT}/no/such/scene.gltf -o ${CLI_OUT}/x.png ${DEV})
+clpt_cli_test(truncated_glb EXIT 1 REGEX "truncated.glb"
+              TRUNCATE ${PROJECT_SOURCE_DIR}/tests/data/cornell_box.glb
+              ARGS render ${CLI_OUT}/truncated.glb -o ${CLI_OUT}/x.png ${DEV})
+clpt_cli_test(bad_flag EXIT 1 REGEX "unknown option '--frobnicate'" ARGS render --frobnicate)
+clpt_cli_test(bad_spp EXIT 1 REGEX "--spp needs" ARGS render --spp many)
+clpt_cli_test(bad_extension EXIT 1 REGEX "must end in" ARGS render -o ${CLI_OUT}/image.bmp)
+clpt_cli_test(no_device EXIT 1 REGEX "no device matches|No device|matches 'no-such-device'"
+              ARGS render --device no-such-device -o ${CLI_OUT}/x.png)
+clpt_cli_test(unknown_command EXIT 1 REGEX "unknown command" ARGS frobnicate)
+
+# Ctrl-C keeps the work done: SIGINT mid-render writes the image so far and exits 130.
+add_test(NAME cli.sigint_keeps_work
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint.sh ${CLPT_BIN} ${CLI_OUT}/sigint.png
+                 ${CLPT_TEST_DEVICE})
+set_tests_properties(cli.sigint_keeps_work PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")

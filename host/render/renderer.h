@@ -1,0 +1,77 @@
+// host/render — one scene on one device: upload, kernel specialisation, progressive sample launches
+// into a film of sums, read-back.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "device/device.h"
+#include "scene/pack.h"
+#include "scene/scene.h"
+
+namespace clpt {
+
+struct RendererConfig {
+  uint32_t width = 512, height = 512;
+  uint32_t max_depth = 16;
+  uint32_t seed = 0;
+  glm::vec3 background{0.0f};
+  uint32_t samples_per_launch = 0;  // 0: adaptive (launches of ~tens of ms)
+  std::string cache_dir;            // "" = no program cache
+  bool kernel_werror = false;
+};
+
+struct RendererStats {
+  double kernel_build_seconds = 0.0;
+  bool kernel_from_cache = false;
+  double upload_seconds = 0.0;
+  double render_seconds = 0.0;
+  uint64_t bytes_bvh = 0, bytes_geometry = 0, bytes_shading = 0, bytes_film = 0;
+  std::string build_options;
+};
+
+class Renderer {
+ public:
+  Renderer(const DeviceEntry& device, const KernelSources& sources, const Scene& scene,
+           const PackedScene& packed, const RendererConfig& config);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders `samples` more samples per pixel. Returns false if `cancel` became true (the film
+  // then holds the whole passes that finished).
+  bool render(uint32_t samples, const std::atomic<bool>& cancel);
+  void reset();
+
+  uint32_t sample_count() const { return samples_; }
+  uint32_t width() const { return config_.width; }
+  uint32_t height() const { return config_.height; }
+  const RendererStats& stats() const { return stats_; }
+
+  // The raw film: sums (4 floats a pixel) and counts; either may be null.
+  void read_film(float* sums, uint32_t* counts) const;
+
+  // The options the render kernel is built with for this scene (features, stack size, …).
+  static std::string build_options(const PackedScene& packed, bool werror);
+
+ private:
+  void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
+
+  RendererConfig config_;
+  std::unique_ptr<DeviceQueue> queue_;
+  cl_program program_ = nullptr;
+  cl_kernel kernel_ = nullptr;
+  RenderParams params_{};
+  DeviceBuffer params_buf_, nodes_, tris_, shade_, vertices_, materials_, emitters_;
+  DeviceBuffer film_sum_, film_count_;
+  uint32_t samples_ = 0;
+  uint32_t spp_per_launch_ = 1;
+  RendererStats stats_;
+};
+
+// The device camera for a scene camera and film size.
+Camera make_camera(const SceneCamera& camera, uint32_t width, uint32_t height);
+
+}  // namespace clpt

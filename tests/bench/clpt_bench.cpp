@@ -1,0 +1,242 @@
+// clpt_bench — throughput benchmarks through the C API (plus the film module to read references).
+//
+//   clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME]
+//
+// Sections: kernel build (cold / cached), samples per second (Cornell box 512², DamagedHelmet
+// 512²), BVH build rate and device memory per triangle (DamagedHelmetGrid), Cornell box error
+// against the Mitsuba 3 reference. Scenes from ../shared are skipped when absent.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "clpt/clpt.h"
+#include "film/film.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Options {
+  std::string device = "";
+  std::string shared = CLPT_SHARED_DIR_DEFAULT;
+  double seconds = 5.0;
+  std::string only;
+};
+
+bool exists(const std::string& p) { return access(p.c_str(), R_OK) == 0; }
+
+std::string make_temp_dir() {
+  char tmpl[] = "/tmp/clpt-bench-XXXXXX";
+  const char* d = mkdtemp(tmpl);
+  return d ? d : "";
+}
+
+clpt_context context(const std::string& cache_dir) {
+  clpt_context_options o;
+  clpt_context_options_default(&o);
+  o.cache_dir = cache_dir.c_str();
+  clpt_context ctx = nullptr;
+  if (clpt_context_create(&o, &ctx) != CLPT_OK) {
+    std::fprintf(stderr, "cannot create a context\n");
+    std::exit(1);
+  }
+  return ctx;
+}
+
+clpt_scene load(clpt_context ctx, const std::string& path) {
+  clpt_scene s = nullptr;
+  clpt_status st = path.empty() ? clpt_scene_load_default(ctx, &s) : clpt_scene_load_file(ctx, path.c_str(), &s);
+  if (st != CLPT_OK) {
+    std::fprintf(stderr, "load failed: %s\n", clpt_context_last_error(ctx));
+    std::exit(1);
+  }
+  return s;
+}
+
+clpt_renderer renderer(clpt_context ctx, clpt_scene s, int32_t dev, uint32_t w, uint32_t h, uint32_t depth,
+                       uint32_t seed = 0) {
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = w;
+  rs.height = h;
+  rs.max_depth = depth;
+  rs.seed = seed;
+  clpt_renderer r = nullptr;
+  if (clpt_renderer_create(ctx, s, dev, &rs, &r) != CLPT_OK) {
+    std::fprintf(stderr, "renderer failed: %s\n", clpt_context_last_error(ctx));
+    std::exit(1);
+  }
+  return r;
+}
+
+// Renders for about `seconds` after a warm-up; returns samples (pixel samples) per second.
+double samples_per_second(clpt_renderer r, uint32_t w, uint32_t h, double seconds, uint32_t* spp_out) {
+  clpt_renderer_render(r, 2);  // warm-up: first launches, adaptive launch size
+  uint32_t before = 0, after = 0;
+  clpt_renderer_sample_count(r, &before);
+  auto t0 = Clock::now();
+  uint32_t batch = 1;
+  while (since(t0) < seconds) {
+    auto b0 = Clock::now();
+    if (clpt_renderer_render(r, batch) != CLPT_OK) {
+      std::fprintf(stderr, "render failed: %s\n", clpt_renderer_last_error(r));
+      std::exit(1);
+    }
+    if (since(b0) < 0.5) batch *= 2;
+  }
+  double dt = since(t0);
+  clpt_renderer_sample_count(r, &after);
+  *spp_out = after - before;
+  return double(after - before) * w * h / dt;
+}
+
+void section(const char* title) { std::printf("\n## %s\n\n", title); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--device") o.device = next();
+    else if (a == "--shared") o.shared = next();
+    else if (a == "--seconds") o.seconds = std::atof(next().c_str());
+    else if (a == "--only") o.only = next();
+    else {
+      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME]\n");
+      return 2;
+    }
+  }
+  auto want = [&](const char* name) { return o.only.empty() || o.only == name; };
+
+  std::string cache = make_temp_dir();
+  clpt_context ctx = context(cache);
+  uint32_t dev = 0;
+  if (clpt_device_select(ctx, o.device.c_str(), &dev) != CLPT_OK) {
+    std::fprintf(stderr, "%s\n", clpt_context_last_error(ctx));
+    return 1;
+  }
+  clpt_device_info di;
+  clpt_device_get_info(ctx, dev, &di);
+  std::printf("# clpt_bench\n\ndevice: %s (%s, driver %s), %u compute units\n", di.name, di.platform, di.driver_version,
+              di.compute_units);
+  const std::string helmet = o.shared + "/scenes/DamagedHelmet/DamagedHelmet.cam.gltf";
+  const std::string grid = o.shared + "/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf";
+
+  if (want("build")) {
+    section("Kernel build (Cornell box program)");
+    std::printf("| case | seconds | from cache |\n|---|---:|---|\n");
+    clpt_scene s = load(ctx, "");
+    for (int k = 0; k < 2; ++k) {
+      clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
+      clpt_render_stats st;
+      clpt_renderer_get_stats(r, &st);
+      std::printf("| %s | %.3f | %s |\n", k == 0 ? "cold (empty clpt cache)" : "cached", st.kernel_build_seconds,
+                  st.kernel_from_cache ? "yes" : "no");
+      clpt_renderer_release(r);
+    }
+    clpt_scene_release(s);
+  }
+
+  if (want("spp")) {
+    section("Path tracing throughput (max depth 16, 512x512)");
+    std::printf("| scene | triangles | spp measured | Msamples/s |\n|---|---:|---:|---:|\n");
+    std::vector<std::string> scenes = {""};
+    if (exists(helmet)) scenes.push_back(helmet);
+    else std::printf("(DamagedHelmet skipped: %s not found)\n", helmet.c_str());
+    for (const std::string& path : scenes) {
+      clpt_scene s = load(ctx, path);
+      clpt_scene_info si;
+      clpt_scene_get_info(s, &si);
+      clpt_renderer r = renderer(ctx, s, int32_t(dev), 512, 512, 16);
+      uint32_t spp = 0;
+      double rate = samples_per_second(r, 512, 512, o.seconds, &spp);
+      std::printf("| %s | %llu | %u | %.3f |\n", path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf",
+                  (unsigned long long)si.triangle_count, spp, rate / 1e6);
+      clpt_renderer_release(r);
+      clpt_scene_release(s);
+    }
+  }
+
+  if (want("bvh")) {
+    section("BVH build and device memory (DamagedHelmetGrid)");
+    if (!exists(grid)) {
+      std::printf("skipped: %s not found\n", grid.c_str());
+    } else {
+      clpt_scene s = load(ctx, grid);
+      clpt_scene_info si;
+      clpt_scene_get_info(s, &si);
+      std::printf("| triangles | BVH nodes | depth | SAH cost | build s | Mtris/s |\n|---:|---:|---:|---:|---:|---:|\n");
+      std::printf("| %llu | %u | %u | %.2f | %.3f | %.2f |\n", (unsigned long long)si.triangle_count,
+                  si.bvh_node_count, si.bvh_depth, si.bvh_sah_cost, si.bvh_build_seconds,
+                  si.triangle_count / si.bvh_build_seconds / 1e6);
+      clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
+      clpt_render_stats st;
+      clpt_renderer_get_stats(r, &st);
+      double n = double(si.triangle_count);
+      std::printf("\n| buffer | bytes | bytes/triangle |\n|---|---:|---:|\n");
+      std::printf("| BVH nodes | %llu | %.1f |\n", (unsigned long long)st.device_bytes_bvh, st.device_bytes_bvh / n);
+      std::printf("| triangle positions | %llu | %.1f |\n", (unsigned long long)st.device_bytes_geometry,
+                  st.device_bytes_geometry / n);
+      std::printf("| shading (indices, normals, materials, lights) | %llu | %.1f |\n",
+                  (unsigned long long)st.device_bytes_shading, st.device_bytes_shading / n);
+      double total = double(st.device_bytes_bvh + st.device_bytes_geometry + st.device_bytes_shading);
+      std::printf("| total | %.0f | %.1f |\n", total, total / n);
+      std::printf("\nupload %.3f s\n", st.upload_seconds);
+      clpt_renderer_release(r);
+      clpt_scene_release(s);
+    }
+  }
+
+  if (want("error")) {
+    section("Cornell box vs Mitsuba 3 (16384 spp, Lambert), 256x256, max depth 65");
+    const std::string ref_path = o.shared + "/references/CornellBox/mitsuba_16384spp.exr";
+    if (!exists(ref_path)) {
+      std::printf("skipped: %s not found\n", ref_path.c_str());
+    } else {
+      clpt::Image ref = clpt::load_exr(ref_path);
+      clpt_scene s = load(ctx, "");
+      clpt_renderer r = renderer(ctx, s, int32_t(dev), ref.width, ref.height, 65, 1);
+      std::printf("| spp | seconds | relMSE | mean ratio R,G,B |\n|---:|---:|---:|---|\n");
+      std::vector<float> img(size_t(ref.width) * ref.height * 4);
+      uint32_t total = 0;
+      double secs = 0.0;
+      for (uint32_t target = 16; target <= 1024; target *= 4) {
+        auto t0 = Clock::now();
+        clpt_renderer_render(r, target - total);
+        secs += since(t0);
+        total = target;
+        clpt_renderer_read_linear(r, img.data(), img.size());
+        double e = 0.0, sum[3] = {0, 0, 0}, rsum[3] = {0, 0, 0};
+        for (size_t i = 0; i < img.size(); ++i) {
+          if (i % 4 == 3) continue;
+          double d = img[i] - ref.rgba[i];
+          e += d * d / (double(ref.rgba[i]) * ref.rgba[i] + 1e-2);
+          sum[i % 4] += img[i];
+          rsum[i % 4] += ref.rgba[i];
+        }
+        e /= 3.0 * ref.width * ref.height;
+        std::printf("| %u | %.2f | %.3e | %.4f, %.4f, %.4f |\n", total, secs, e, sum[0] / rsum[0], sum[1] / rsum[1],
+                    sum[2] / rsum[2]);
+      }
+      clpt_renderer_release(r);
+      clpt_scene_release(s);
+    }
+  }
+  clpt_context_release(ctx);
+  return 0;
+}

@@ -1,0 +1,268 @@
+// Rendering through the C API on the suite's device: determinism, sample ranges that split and
+// merge, an analytic furnace scene, and convergence ∝ 1/spp on the Cornell box.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <thread>
+
+#include "gltf_builder.h"
+#include "test_util.h"
+
+namespace {
+
+struct Fixture {
+  clpt_context ctx = nullptr;
+  int32_t device = -1;
+  Fixture() {
+    ctx = clpt_test::make_context();
+    device = ctx ? clpt_test::test_device_index(ctx) : -1;
+  }
+  ~Fixture() { clpt_context_release(ctx); }
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+#define REQUIRE_DEVICE()                                                                     \
+  if (fixture().device < 0) GTEST_SKIP() << "no OpenCL device matches '" << clpt_test::device_spec() << "'"
+
+clpt_scene default_scene() {
+  clpt_scene s = nullptr;
+  EXPECT_EQ(clpt_scene_load_default(fixture().ctx, &s), CLPT_OK) << clpt_context_last_error(fixture().ctx);
+  return s;
+}
+
+struct Film {
+  uint32_t width = 0, height = 0;
+  std::vector<float> sums;
+  std::vector<uint32_t> counts;
+  std::vector<float> mean() const {
+    std::vector<float> m(sums.size());
+    for (size_t i = 0; i < sums.size(); ++i) m[i] = counts[i / 4] ? sums[i] / counts[i / 4] : 0.0f;
+    return m;
+  }
+};
+
+Film render(clpt_scene scene, uint32_t w, uint32_t h, uint32_t spp, uint32_t seed,
+            uint32_t samples_per_launch = 0, uint32_t max_depth = 16, float background = 0.0f,
+            std::vector<uint32_t> batches = {}) {
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = w;
+  rs.height = h;
+  rs.seed = seed;
+  rs.samples_per_launch = samples_per_launch;
+  rs.max_depth = max_depth;
+  rs.background[0] = rs.background[1] = rs.background[2] = background;
+  clpt_renderer r = nullptr;
+  Film f;
+  EXPECT_EQ(clpt_renderer_create(fixture().ctx, scene, fixture().device, &rs, &r), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  if (!r) return f;
+  if (batches.empty()) batches.push_back(spp);
+  for (uint32_t b : batches) EXPECT_EQ(clpt_renderer_render(r, b), CLPT_OK) << clpt_renderer_last_error(r);
+  f.width = w;
+  f.height = h;
+  f.sums.resize(size_t(w) * h * 4);
+  f.counts.resize(size_t(w) * h);
+  EXPECT_EQ(clpt_renderer_read_sums(r, f.sums.data(), f.counts.data(), size_t(w) * h), CLPT_OK);
+  clpt_renderer_release(r);
+  return f;
+}
+
+// Relative MSE over RGB: mean of (x − ref)² / (ref² + 1e-2), the usual definition (the epsilon
+// keeps black reference pixels from dominating).
+double rel_mse(const std::vector<float>& x, const std::vector<float>& ref) {
+  double s = 0.0;
+  size_t n = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (i % 4 == 3) continue;
+    double d = double(x[i]) - ref[i];
+    s += d * d / (double(ref[i]) * ref[i] + 1e-2);
+    ++n;
+  }
+  return s / n;
+}
+
+TEST(Render, DefaultSceneIsFiniteAndLit) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  Film f = render(s, 48, 48, 8, 1);
+  ASSERT_FALSE(f.sums.empty());
+  double mean = 0.0;
+  for (size_t i = 0; i < f.sums.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(f.sums[i])) << "non-finite film value at " << i;
+    ASSERT_GE(f.sums[i], 0.0f);
+    if (i % 4 != 3) mean += f.sums[i];
+  }
+  for (uint32_t c : f.counts) ASSERT_EQ(c, 8u);
+  mean /= 3.0 * 48 * 48 * 8;
+  EXPECT_GT(mean, 0.05) << "the Cornell box should be lit by its ceiling light";
+  // Every camera ray of the closed box hits geometry: alpha = 1 in the middle of the image.
+  size_t centre = (24 * 48 + 24) * 4 + 3;
+  EXPECT_EQ(f.sums[centre], 8.0f);
+  clpt_scene_release(s);
+}
+
+TEST(Render, SameSeedSameImageOtherSeedOtherImage) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  Film a = render(s, 32, 32, 4, 3, 2);
+  Film b = render(s, 32, 32, 4, 3, 2);
+  Film c = render(s, 32, 32, 4, 4, 2);
+  EXPECT_EQ(a.sums, b.sums);
+  EXPECT_NE(a.sums, c.sums);
+  clpt_scene_release(s);
+}
+
+// Samples are a function of (pixel, sample index, dimension): splitting the range over calls and
+// launches changes only the order of float additions.
+TEST(Render, SampleRangesSplitAndMerge) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  Film whole = render(s, 32, 32, 8, 5, 4);
+  Film split_calls = render(s, 32, 32, 8, 5, 4, 16, 0.0f, {4, 4});
+  Film one_launch = render(s, 32, 32, 8, 5, 8);
+  Film one_per_launch = render(s, 32, 32, 8, 5, 1, 16, 0.0f, {3, 5});
+  EXPECT_EQ(whole.counts, split_calls.counts);
+  EXPECT_EQ(whole.sums, split_calls.sums) << "the same launches, whether in one call or two";
+  for (size_t i = 0; i < whole.sums.size(); ++i) {
+    ASSERT_NEAR(one_per_launch.sums[i], whole.sums[i], 1e-4f * (1.0f + std::fabs(whole.sums[i]))) << i;
+    ASSERT_NEAR(one_launch.sums[i], whole.sums[i], 1e-4f * (1.0f + std::fabs(whole.sums[i]))) << i;
+  }
+  clpt_scene_release(s);
+}
+
+// White furnace for a mirror: a convex, perfectly reflecting (metallic 1, base colour 1,
+// roughness 0) sphere under a uniform environment of radiance 1 reflects exactly 1 everywhere.
+// Flat-shaded (no NORMAL), so every facet is a true mirror: with interpolated normals a reflection
+// near the silhouette can point below the facet and is lost, as in any renderer.
+TEST(Render, MirrorSphereFurnace) {
+  REQUIRE_DEVICE();
+  clpt_test::GltfBuilder b;
+  clpt_test::GltfMaterial m;
+  m.metallic = 1.0f;
+  m.roughness = 0.0f;
+  b.materials.push_back(m);
+  b.meshes.push_back(clpt_test::uv_sphere(0, 0, 0, 1, 48, 96, 0));
+  b.meshes.back().normals.clear();
+  b.camera = true;
+  std::string js = b.json();
+  clpt_scene s = nullptr;
+  ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "furnace", &s), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  Film f = render(s, 32, 32, 16, 9, 0, 16, 1.0f);
+  std::vector<float> mean = f.mean();
+  double worst = 0.0;
+  int hits = 0;
+  for (size_t p = 0; p < mean.size() / 4; ++p) {
+    hits += mean[p * 4 + 3] > 0.5f;
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::fabs(mean[p * 4 + c] - 1.0));
+  }
+  EXPECT_GT(hits, 200) << "the sphere should cover much of the image";
+  EXPECT_LT(worst, 2e-3) << "a mirror furnace must return the environment's radiance";
+  clpt_scene_release(s);
+}
+
+// relMSE against a converged render of the same scene falls as 1/spp: the log-log slope over
+// 4…256 spp is −1 ± 0.15 (DESIGN: error-vs-samples slopes). The reference uses another seed, so
+// its own noise (~1/8192 spp) is a floor well below the 256-spp error.
+TEST(Render, CornellBoxConvergesAsOneOverSpp) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  const uint32_t w = 40, h = 40;
+  Film ref = render(s, w, h, 8192, 1000);
+  std::vector<float> ref_mean = ref.mean();
+  std::vector<double> xs, ys;
+  for (uint32_t spp = 4; spp <= 256; spp *= 2) {
+    // Average the error over a few seeds so each point's estimate is itself precise.
+    double e = 0.0;
+    const int seeds = 4;
+    for (int k = 0; k < seeds; ++k) e += rel_mse(render(s, w, h, spp, 10 + k).mean(), ref_mean);
+    e /= seeds;
+    xs.push_back(std::log(double(spp)));
+    ys.push_back(std::log(e));
+    std::printf("spp %4u  relMSE %.4e\n", spp, e);
+  }
+  double mx = std::accumulate(xs.begin(), xs.end(), 0.0) / xs.size();
+  double my = std::accumulate(ys.begin(), ys.end(), 0.0) / ys.size();
+  double sxy = 0.0, sxx = 0.0;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    sxy += (xs[i] - mx) * (ys[i] - my);
+    sxx += (xs[i] - mx) * (xs[i] - mx);
+  }
+  double slope = sxy / sxx;
+  RecordProperty("slope", std::to_string(slope));
+  std::printf("log-log slope %.3f\n", slope);
+  EXPECT_NEAR(slope, -1.0, 0.15);
+  clpt_scene_release(s);
+}
+
+TEST(Render, CancelFromAnotherThreadKeepsWholePasses) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = rs.height = 32;
+  clpt_renderer r = nullptr;
+  ASSERT_EQ(clpt_renderer_create(fixture().ctx, s, fixture().device, &rs, &r), CLPT_OK);
+  std::thread stopper([r] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    clpt_renderer_cancel(r);
+  });
+  clpt_status st = clpt_renderer_render(r, 100000000u);
+  stopper.join();
+  EXPECT_EQ(st, CLPT_ERROR_CANCELLED);
+  uint32_t spp = 0;
+  clpt_renderer_sample_count(r, &spp);
+  EXPECT_GT(spp, 0u);
+  std::vector<uint32_t> counts(32 * 32);
+  ASSERT_EQ(clpt_renderer_read_sums(r, nullptr, counts.data(), counts.size()), CLPT_OK);
+  for (uint32_t c : counts) ASSERT_EQ(c, spp) << "every pixel holds the same whole passes";
+  // A later call renders again (the cancel request does not stick).
+  EXPECT_EQ(clpt_renderer_render(r, 1), CLPT_OK);
+  clpt_renderer_release(r);
+  clpt_scene_release(s);
+}
+
+TEST(Api, ErrorsNameTheProblem) {
+  clpt_context ctx = fixture().ctx;
+  ASSERT_NE(ctx, nullptr);
+  clpt_scene s = nullptr;
+  EXPECT_EQ(clpt_scene_load_file(ctx, "no/such/file.glb", &s), CLPT_ERROR_IO);
+  EXPECT_EQ(s, nullptr);
+  EXPECT_NE(std::string(clpt_context_last_error(ctx)).find("no/such/file.glb"), std::string::npos)
+      << clpt_context_last_error(ctx);
+  const char junk[] = "{ this is not json";
+  EXPECT_EQ(clpt_scene_load_memory(ctx, junk, sizeof(junk) - 1, nullptr, "junk.gltf", &s), CLPT_ERROR_PARSE);
+  EXPECT_NE(std::string(clpt_context_last_error(ctx)).find("junk.gltf"), std::string::npos);
+  EXPECT_EQ(clpt_scene_load_file(ctx, nullptr, &s), CLPT_ERROR_INVALID_ARGUMENT);
+  uint32_t idx = 0;
+  EXPECT_EQ(clpt_device_select(ctx, "no-such-device-anywhere", &idx), CLPT_ERROR_NO_DEVICE);
+  EXPECT_STRNE(clpt_status_name(CLPT_ERROR_BUILD), "");
+  clpt_tonemap t;
+  EXPECT_EQ(clpt_tonemap_from_name("aces", &t), CLPT_OK);
+  EXPECT_EQ(t, CLPT_TONEMAP_ACES);
+  EXPECT_EQ(clpt_tonemap_from_name("sepia", &t), CLPT_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(Api, RendererRejectsBadSettings) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = 0;
+  clpt_renderer r = nullptr;
+  EXPECT_EQ(clpt_renderer_create(fixture().ctx, s, fixture().device, &rs, &r), CLPT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(r, nullptr);
+  EXPECT_NE(std::string(clpt_context_last_error(fixture().ctx)).find("film size"), std::string::npos);
+  clpt_renderer_settings_default(&rs);
+  EXPECT_EQ(clpt_renderer_create(fixture().ctx, s, 9999, &rs, &r), CLPT_ERROR_INVALID_ARGUMENT);
+  clpt_scene_release(s);
+}
+
+}  // namespace
