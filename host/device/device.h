@@ -47,13 +47,17 @@ class KernelSources {
 
   // Returns the file `root` (e.g. "integrator.cl") with every `#include "x"` replaced by the file's
   // text — x looked up relative to the including file's folder, then the kernels root — each file
-  // inlined at most once (the headers have include guards), with `#line` directives so compiler
+  // inlined at most once (the headers have include guards; a file first included inside an #if is
+  // inlined again at its next include, under a generated guard), with `#line` directives so compiler
   // messages name the original file and line. Throws CLPT_ERROR_IO naming a missing file and the
-  // file:line that included it.
+  // file:line that included it. Only quoted includes are inlined; `#include <x>` is left for the
+  // compiler (the shared layout header has host-only ones), which rejects it in a kernel and names
+  // the file and line. A quoted include without its closing quote throws CLPT_ERROR_BUILD.
+  // kernel_sources.cpp explains the rules (blanked #pragma once, includes inside #if).
   std::string preprocess(const std::string& root) const;
 
   // Maps a line of preprocess() output back to "file:line" (for build logs of compilers that ignore
-  // #line). The map is that of the last preprocess() call.
+  // #line). The map is that of the last preprocess() call; "" for a line it does not have.
   std::string origin_of_line(uint32_t preprocessed_line) const;
 
  private:
@@ -69,7 +73,9 @@ struct ProgramBuildInfo {
   double seconds = 0.0;     // wall time to get a built program (compile or cache load)
   bool from_cache = false;
   std::string options;      // the options passed to clBuildProgram
-  std::string log;          // the build log (warnings), mapped to file:line
+  std::string log;          // the build log (warnings), mapped to file:line; a cache load has
+                            // the driver's log of loading the binary, and cache notices are
+                            // appended as lines starting "clpt: "
 };
 
 // Builds `source` (already preprocessed) for device with `options`. When cache_dir is non-empty,
@@ -130,7 +136,12 @@ class DeviceQueue {
   cl_command_queue queue_ = nullptr;
 };
 
-// Owns one cl_mem; size 0 allocates a 16-byte placeholder (OpenCL has no empty buffers).
+// Owns one cl_mem; size 0 allocates a 16-byte placeholder (OpenCL has no empty buffers), with
+// host_data ignored, and bytes() stays 0. `what` names the contents in errors ("BVH nodes" →
+// "… while allocating 512 MiB for BVH nodes on <device>"); a size above the device's largest
+// allocation throws CLPT_ERROR_OUT_OF_MEMORY. NVIDIA and PoCL may allocate lazily: then creation
+// succeeds and the first write or launch that touches the buffer fails instead, with
+// CL_MEM_OBJECT_ALLOCATION_FAILURE (CLPT_ERROR_OUT_OF_MEMORY through check_cl).
 class DeviceBuffer {
  public:
   DeviceBuffer() = default;

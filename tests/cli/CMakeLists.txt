@@ -33,7 +33,7 @@ clpt_cli_test(truncated_glb EXIT 1 REGEX "truncated.glb"
 clpt_cli_test(bad_flag EXIT 1 REGEX "unknown option '--frobnicate'" ARGS render --frobnicate)
 clpt_cli_test(bad_spp EXIT 1 REGEX "--spp needs" ARGS render --spp many)
 clpt_cli_test(bad_extension EXIT 1 REGEX "must end in" ARGS render -o ${CLI_OUT}/image.bmp)
-clpt_cli_test(no_device EXIT 1 REGEX "no device matches|No device|matches 'no-such-device'"
+clpt_cli_test(no_device EXIT 1 REGEX "no OpenCL device matches .no-such-device"
               ARGS render --device no-such-device -o ${CLI_OUT}/x.png)
 clpt_cli_test(unknown_command EXIT 1 REGEX "unknown command" ARGS frobnicate)
 
