@@ -28,13 +28,26 @@ struct BvhBuildSettings {
 struct Bvh {
   std::vector<BvhNode> nodes;            // node 0 is the root (see layout.h for the encoding)
   std::vector<uint32_t> triangle_order;  // leaf order → original triangle index
-  uint32_t depth = 0;                    // inner-node levels below the root (stack bound)
-  double sah_cost = 0.0;                 // SAH cost of the tree, normalised by the root area
+  // Inner-node levels below the root: the largest number of parent→child steps from node 0 to any
+  // inner node (0 when node 0 is the only node: no triangles, or a single leaf). The traversal
+  // (traverse.cpp, kernels/intersect.cl) pushes a far child only when descending to an inner node,
+  // so its stack never holds more than `depth` entries; bvh_stack_size() is that bound, at least 1.
+  uint32_t depth = 0;
+  // SAH cost normalised by the root box area A: Σ_inner traversal_cost·A(node)/A + Σ_leaves
+  // triangle_cost·count·A(leaf)/A, node 0 counted as an inner node (it is always visited).
+  double sah_cost = 0.0;
   uint32_t leaf_count = 0;
 };
 
-// Builds over triangle boxes (one per triangle). Single-threaded. Never fails: zero triangles gives
-// one root with two empty children.
+// Entries the traversal stack needs: the kernel's CLPT_BVH_STACK_SIZE must be at least this.
+inline uint32_t bvh_stack_size(const Bvh& bvh) { return bvh.depth > 0 ? bvh.depth : 1; }
+
+// Builds over triangle boxes (one per triangle, fewer than 2^31). Single-threaded. Never fails: zero
+// triangles gives one root with two empty children; up to max_leaf_size triangles one leaf in
+// child[0] of node 0 (child[1] empty). bin_count is clamped to [2, 64], max_leaf_size_hard to at least
+// max_leaf_size. max_depth counts inner levels like `depth`: nodes below it split at the object
+// median, so `depth` can exceed max_depth by about log2(N / max_leaf_size). A box with a NaN is
+// treated as empty (it bounds nothing and its centroid counts as the origin).
 Bvh build_bvh(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings = {});
 
 // ---- Host reference traversal (tests) ----
@@ -53,9 +66,14 @@ struct HostHit {
 
 // Watertight ray–triangle test (Woop, Benthin & Wald 2013), float32, the same operations as the
 // kernel. Returns true and fills hit when tmin < t < hit->t (hit->t is read as the current tmax).
+// Both windings hit; u weighs v1 and v weighs v2: the point is (1 − u − v)·v0 + u·v1 + v·v2.
+// Rays with a non-finite origin or direction, a zero direction or !(tmin < tmax) hit nothing, here
+// and in the functions below.
 bool intersect_triangle(const HostRay& ray, const TriangleGeom& tri, HostHit* hit);
 
-// Closest hit / any hit through the BVH; triangles in leaf order.
+// Closest hit / any hit through the BVH; triangles in leaf order. The closest hit is the smallest
+// t of any triangle (bit-identical to brute force and to kernels/intersect.cl); among triangles at
+// exactly that t the first visited wins. No hit: triangle = CLPT_INVALID_INDEX, t = ray.tmax.
 HostHit intersect_closest(const Bvh& bvh, const std::vector<TriangleGeom>& triangles,
                           const HostRay& ray);
 bool intersect_any(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray);

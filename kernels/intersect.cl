@@ -1,0 +1,276 @@
+/*
+ * kernels/intersect.cl — ray/BVH traversal and the watertight ray–triangle test.
+ *
+ * The host reference (host/bvh/traverse.cpp) performs the same float operations in the same order,
+ * so the two report the same hit: same triangle, bit-identical t, u, v. Change one, change the other.
+ * That needs, from the program build: no -cl-fast-relaxed-math / -cl-finite-math-only (the slab test
+ * and the NaN guards rely on IEEE NaN/Inf), no -cl-mad-enable, and -cl-fp32-correctly-rounded-divide-sqrt
+ * (the host divides exactly; OpenCL's default division may be off by 2.5 ulp). Contraction of a·b + c
+ * into fma is switched off inside each function below: a fused edge function rounds differently for
+ * the two triangles sharing an edge, and the test is only watertight when it rounds the same.
+ *
+ * Interface (private structs; float3 is fine here, never in kernels/shared/):
+ *   intersect_triangle(ray, tri, hit): tri is a private copy; hit->t is read as the current tmax.
+ *   intersect_closest(nodes, tris, ray, hit): sets hit->t = ray->tmax first; hit->triangle is
+ *     CLPT_INVALID_INDEX when nothing is hit in (tmin, tmax).
+ *   intersect_any(nodes, tris, ray): true when any triangle is hit in (tmin, tmax).
+ * Barycentrics: u weighs v1, v weighs v2; the hit point is (1 − u − v)·v0 + u·v1 + v·v2.
+ * Rays with a non-finite origin or direction, a zero direction or !(tmin < tmax) hit nothing.
+ *
+ * Stack: a far child is pushed only when the near one is an inner node, so the traversal holds at
+ * most Bvh::depth entries (host/bvh/bvh.h); the host passes -DCLPT_BVH_STACK_SIZE=<≥ max(depth, 1)>.
+ */
+#ifndef CLPT_INTERSECT_CL
+#define CLPT_INTERSECT_CL
+
+#include "shared/layout.h"
+
+#ifndef CLPT_BVH_STACK_SIZE
+#define CLPT_BVH_STACK_SIZE 64
+#endif
+
+/* Ize 2013: the far slab distance grown by 2·γ(3) = 3 ulp of 1 keeps the rounded box test conservative. */
+#define CLPT_SLAB_SLACK (3.0f * 0x1p-23f)
+/* Culling against the current hit and tmin uses a wider margin: a triangle's computed t may lie a
+ * few ulp outside its box's slab interval, and culling that box would make the result depend on the
+ * visit order (host and device, BVH and brute force must agree). */
+#define CLPT_CULL_SLACK 0x1p-16f
+
+typedef struct Ray {
+  float3 origin;
+  float3 direction; /* need not be unit length; t is in units of it */
+  float tmin;
+  float tmax;
+} Ray;
+
+typedef struct Hit {
+  float t;
+  float u, v;    /* barycentrics of v1 and v2 */
+  uint triangle; /* index into the triangle arrays (leaf order), CLPT_INVALID_INDEX if none */
+} Hit;
+
+/* Per-ray constants of the watertight test (Woop, Benthin & Wald 2013) and of the box test. */
+typedef struct RayPre {
+  float4 org;    /* w = 0 */
+  float3 inv;    /* 1 / direction: ±inf for a zero component */
+  int3 neg;      /* -1 where inv < 0: the near slab plane is the box max */
+  uint4 perm;    /* (kx, ky, kz, 3): kz the dominant axis, kx/ky swapped when dir[kz] < 0 */
+  float sx, sy, sz;
+  float tmin;     /* triangle acceptance: tmin < t < current t */
+  float tmin_box; /* tmin lowered by the cull margin */
+} RayPre;
+
+float clpt_axis(float3 v, uint k) { return k == 0u ? v.x : (k == 1u ? v.y : v.z); }
+
+bool clpt_ray_valid(const Ray* r) {
+  const bool finite = isfinite(r->origin.x) && isfinite(r->origin.y) && isfinite(r->origin.z) &&
+                      isfinite(r->direction.x) && isfinite(r->direction.y) && isfinite(r->direction.z);
+  const bool nonzero = r->direction.x != 0.0f || r->direction.y != 0.0f || r->direction.z != 0.0f;
+  return finite && nonzero && r->tmin < r->tmax;
+}
+
+RayPre clpt_ray_setup(const Ray* ray) {
+#pragma OPENCL FP_CONTRACT OFF
+  RayPre r;
+  const float3 d = ray->direction;
+  r.org = (float4)(ray->origin, 0.0f);
+  r.inv = (float3)(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
+  r.neg = isless(r.inv, (float3)(0.0f));
+  /* Dominant axis; ties go to the lower axis (as on the host). */
+  const float ax = fabs(d.x), ay = fabs(d.y), az = fabs(d.z);
+  const uint kz = ax >= ay ? (ax >= az ? 0u : 2u) : (ay >= az ? 1u : 2u);
+  uint kx = kz == 2u ? 0u : kz + 1u;
+  uint ky = kx == 2u ? 0u : kx + 1u;
+  if (clpt_axis(d, kz) < 0.0f) {
+    const uint t = kx;
+    kx = ky;
+    ky = t;
+  }
+  r.perm = (uint4)(kx, ky, kz, 3u);
+  const float dz = clpt_axis(d, kz);
+  r.sx = clpt_axis(d, kx) / dz;
+  r.sy = clpt_axis(d, ky) / dz;
+  r.sz = 1.0f / dz;
+  r.tmin = ray->tmin;
+  r.tmin_box = ray->tmin - fabs(ray->tmin) * CLPT_CULL_SLACK;
+  return r;
+}
+
+/* a·b − c·d with the exact sign (Kahan's algorithm; exactly 0 when a·b == c·d). The paper falls back
+ * to double; fma needs no fp64 and is correctly rounded on every device and on the host. */
+float clpt_diff_of_products(float a, float b, float c, float d) {
+#pragma OPENCL FP_CONTRACT OFF
+  const float w = c * d;
+  const float e = fma(-c, d, w);
+  const float f = fma(a, b, -w);
+  return f + e;
+}
+
+/* The watertight test, both windings. On a hit with tmin < t < tmax writes t, u, v. */
+bool clpt_triangle(const RayPre* r, const TriangleGeom* tri, float tmax, Hit* hit) {
+#pragma OPENCL FP_CONTRACT OFF
+  /* Vertices relative to the origin, permuted to (kx, ky, kz). */
+  const float4 a = shuffle(tri->v0 - r->org, r->perm);
+  const float4 b = shuffle(tri->v1 - r->org, r->perm);
+  const float4 c = shuffle(tri->v2 - r->org, r->perm);
+  /* Shear so that the ray runs along +z. */
+  const float ax = a.x - r->sx * a.z, ay = a.y - r->sy * a.z;
+  const float bx = b.x - r->sx * b.z, by = b.y - r->sy * b.z;
+  const float cx = c.x - r->sx * c.z, cy = c.y - r->sy * c.z;
+  /* Scaled barycentrics (edge functions): U belongs to v0, V to v1, W to v2. */
+  float u = cx * by - cy * bx;
+  float v = ax * cy - ay * cx;
+  /* Early out: two non-zero edge functions already carry their exact signs (see below). */
+  if ((u < 0.0f && v > 0.0f) || (u > 0.0f && v < 0.0f)) return false;
+  float w = bx * ay - by * ax;
+  /* A float difference of two rounded products has the exact difference's sign or is 0 (rounding
+   * is monotonic); only a 0 needs the exact recomputation. */
+  if (u == 0.0f || v == 0.0f || w == 0.0f) {
+    u = clpt_diff_of_products(cx, by, cy, bx);
+    v = clpt_diff_of_products(ax, cy, ay, cx);
+    w = clpt_diff_of_products(bx, ay, by, ax);
+  }
+  /* Same signs (zero counts as either): inside for either winding. Written so NaN fails. */
+  if (!((u >= 0.0f && v >= 0.0f && w >= 0.0f) || (u <= 0.0f && v <= 0.0f && w <= 0.0f))) return false;
+  const float det = u + v + w;
+  if (det == 0.0f) return false;
+  const float az = r->sz * a.z, bz = r->sz * b.z, cz = r->sz * c.z;
+  const float t_scaled = u * az + v * bz + w * cz;
+  /* The final t is compared (not t_scaled against tmax·det): the rounded products can disagree
+   * with t by an ulp, and closest hit must be the exact minimum of the computed t's. */
+  const float rcp = 1.0f / det;
+  const float t = t_scaled * rcp;
+  if (!(t > r->tmin && t < tmax)) return false;
+  hit->t = t;
+  hit->u = v * rcp;
+  hit->v = w * rcp;
+  return true;
+}
+
+bool intersect_triangle(const Ray* ray, const TriangleGeom* tri, Hit* hit) {
+  if (!clpt_ray_valid(ray)) return false;
+  const RayPre r = clpt_ray_setup(ray);
+  return clpt_triangle(&r, tri, hit->t, hit);
+}
+
+/* Slab test of one child box (lo.xyz, hi.xyz) against [tmin, tbest]. The near plane per axis is
+ * chosen by the sign of 1/d, so the only NaN is 0·inf: a zero direction component with the origin
+ * exactly on that slab plane, a ray in the box's boundary plane, which counts as inside. The
+ * accumulators drop NaN (x > acc ? x : acc keeps acc), which is exactly that. */
+bool clpt_box(const RayPre* r, float4 lo, float4 hi, float tbest, float* tnear) {
+#pragma OPENCL FP_CONTRACT OFF
+  const float3 np = select(lo.xyz, hi.xyz, r->neg);
+  const float3 fp = select(hi.xyz, lo.xyz, r->neg);
+  const float3 n = (np - r->org.xyz) * r->inv;
+  const float3 f = (fp - r->org.xyz) * r->inv;
+  float tn = r->tmin_box;
+  tn = n.x > tn ? n.x : tn;
+  tn = n.y > tn ? n.y : tn;
+  tn = n.z > tn ? n.z : tn;
+  float tf = INFINITY;
+  tf = f.x < tf ? f.x : tf;
+  tf = f.y < tf ? f.y : tf;
+  tf = f.z < tf ? f.z : tf;
+  tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
+  const float tb = tbest + fabs(tbest) * CLPT_CULL_SLACK;
+  tf = tb < tf ? tb : tf;
+  *tnear = tn;
+  return tn <= tf;
+}
+
+/* Intersects triangles [first, first + count); true when an any-hit query may stop. */
+bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, uint count, bool any,
+               Hit* hit, bool* found) {
+  for (uint i = first; i < first + count; ++i) {
+    const TriangleGeom tri = tris[i];
+    if (clpt_triangle(r, &tri, hit->t, hit)) {
+      hit->triangle = i;
+      *found = true;
+      if (any) return true;
+    }
+  }
+  return false;
+}
+
+/* Nearest child first, with an explicit stack of child slots (node·2 + child). Leaf children are
+ * intersected when their parent is visited; a far child is pushed only when the near one is an inner
+ * node (see the stack bound above). Popped slots are re-tested against the shortened ray. Nodes are
+ * read as four float4 (min + index, max + count per child) so each child costs two 16-byte fetches. */
+bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                   Hit* hit, bool any) {
+  hit->t = ray->tmax;
+  hit->u = 0.0f;
+  hit->v = 0.0f;
+  hit->triangle = CLPT_INVALID_INDEX;
+  if (!clpt_ray_valid(ray)) return false;
+  const RayPre r = clpt_ray_setup(ray);
+  uint stack[CLPT_BVH_STACK_SIZE];
+  uint sp = 0u;
+  bool found = false;
+  uint node = 0u;
+  for (;;) {
+    /* ---- Inner node: both boxes, nearer first ---- */
+    __global const float4* n4 = (__global const float4*)(nodes + node);
+    const float4 lo0 = n4[0], hi0 = n4[1], lo1 = n4[2], hi1 = n4[3];
+    float t0 = 0.0f, t1 = 0.0f;
+    const bool h0 = as_uint(lo0.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo0, hi0, hit->t, &t0);
+    const bool h1 = as_uint(lo1.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo1, hi1, hit->t, &t1);
+    const int first = h0 && h1 ? (t1 < t0 ? 1 : 0) : (h0 ? 0 : (h1 ? 1 : -1));
+    const int second = h0 && h1 ? 1 - first : -1;
+    uint next = CLPT_INVALID_INDEX;
+    if (first >= 0) {
+      const float4 alo = first == 0 ? lo0 : lo1, ahi = first == 0 ? hi0 : hi1;
+      const uint acount = as_uint(ahi.w);
+      if (acount > 0u) {
+        if (clpt_leaf(tris, &r, as_uint(alo.w), acount, any, hit, &found)) return true;
+        if (second >= 0) {
+          const float4 blo = second == 0 ? lo0 : lo1, bhi = second == 0 ? hi0 : hi1;
+          float tb;
+          if (clpt_box(&r, blo, bhi, hit->t, &tb)) { /* again: the near leaf may have shortened the ray */
+            const uint bcount = as_uint(bhi.w);
+            if (bcount > 0u) {
+              if (clpt_leaf(tris, &r, as_uint(blo.w), bcount, any, hit, &found)) return true;
+            } else {
+              next = as_uint(blo.w);
+            }
+          }
+        }
+      } else {
+        next = as_uint(alo.w);
+        if (second >= 0) {
+          /* Never overflows for a stack of ≥ depth entries; if it did, dropping the entry (a missed
+           * subtree) is better than writing past the array. */
+          if (sp < (uint)CLPT_BVH_STACK_SIZE) stack[sp++] = node * 2u + (uint)second;
+        }
+      }
+    }
+    /* ---- Nothing to descend into: pop, re-testing the box against the shortened ray ---- */
+    while (next == CLPT_INVALID_INDEX) {
+      if (sp == 0u) return found;
+      const uint slot = stack[--sp];
+      __global const float4* c4 = (__global const float4*)(nodes + (slot >> 1)) + 2u * (slot & 1u);
+      const float4 clo = c4[0], chi = c4[1];
+      float tc;
+      if (!clpt_box(&r, clo, chi, hit->t, &tc)) continue;
+      const uint ccount = as_uint(chi.w);
+      if (ccount > 0u) {
+        if (clpt_leaf(tris, &r, as_uint(clo.w), ccount, any, hit, &found)) return true;
+      } else {
+        next = as_uint(clo.w);
+      }
+    }
+    node = next;
+  }
+}
+
+bool intersect_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                       Hit* hit) {
+  return clpt_traverse(nodes, tris, ray, hit, false);
+}
+
+bool intersect_any(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray) {
+  Hit hit;
+  return clpt_traverse(nodes, tris, ray, &hit, true);
+}
+
+#endif /* CLPT_INTERSECT_CL */
