@@ -6,18 +6,24 @@ include(GoogleTest)
 
 set(CLPT_TEST_DEVICE "cpu" CACHE STRING "Device spec the test suite renders on (clpt --device syntax)")
 set(CLPT_TEST_CACHE_DIR ${CMAKE_BINARY_DIR}/test-cache)
+set(CLPT_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "The project's shared data (scenes/, references/); tests that need it skip when it is absent")
 set(CLPT_TEST_ENV
     "CLPT_TEST_DEVICE=${CLPT_TEST_DEVICE}"
     "CLPT_KERNEL_WERROR=1"
     "CLPT_TEST_CACHE_DIR=${CLPT_TEST_CACHE_DIR}/clpt"
     "XDG_CACHE_HOME=${CLPT_TEST_CACHE_DIR}/xdg"
     "POCL_CACHE_DIR=${CLPT_TEST_CACHE_DIR}/pocl")
+if(CLPT_SANITIZE)
+  # LeakSanitizer reports allocations inside PoCL/LLVM that clpt does not own.
+  list(APPEND CLPT_TEST_ENV "ASAN_OPTIONS=detect_leaks=0")
+endif()
 
 add_library(clpt_test_util INTERFACE)
 target_include_directories(clpt_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(clpt_test_util INTERFACE
     CLPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    CLPT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    CLPT_SHARED_DIR="${CLPT_SHARED_DIR}"
     CLPT_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 
 file(GLOB CLPT_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# clpt on the GPU machine (NVIDIA's OpenCL driver): register the NVIDIA ICD, build clpt there from
+# Debian's -dev packages unpacked under /tmp, run the ctest suite on the NVIDIA device, run the
+# benchmarks on NVIDIA and on PoCL, render the default scene on both, and write logs and a summary
+# under $OUT. One `device` call does all of it.
+#
+#   bash tests/gpu/run.sh DEBS_DIR SHARED_DIR
+#
+# DEBS_DIR: the .deb files of libglm-dev libtinygltf-dev libtinygltf2d nlohmann-json3-dev libstb-dev
+#           libstb0 libtinyexr-dev libtinyexr1d libgtest-dev (`apt-get download` them on Debian 12).
+# SHARED_DIR: a copy of the project's shared folder (scenes/, references/) or a subset of it.
+set -uo pipefail
+debs=$(realpath "${1:?DEBS_DIR}")
+shared=$(realpath "${2:?SHARED_DIR}")
+out=${OUT:-/tmp/clpt-gpu-out}
+src=$(pwd)
+build=/tmp/clpt-gpu-build
+deps=/tmp/clpt-gpu-deps
+mkdir -p "$out"
+summary=$out/summary.md
+: > "$summary"
+note() { echo "$*" | tee -a "$summary"; }
+
+# ---- NVIDIA's OpenCL next to PoCL (GPU.md: the ICD is not registered there) ----
+mkdir -p /tmp/vendors
+echo /usr/lib/libnvidia-opencl.so.1 > /tmp/vendors/nvidia.icd
+cp /etc/OpenCL/vendors/*.icd /tmp/vendors/ 2>/dev/null
+export OCL_ICD_VENDORS=/tmp/vendors
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader > "$out/gpu.txt" 2>&1
+note "# clpt on the GPU machine"
+note ""
+note "GPU: $(cat "$out/gpu.txt")"
+
+# ---- Dependencies: Debian packages unpacked (never into /) ----
+rm -rf "$deps" && mkdir -p "$deps"
+for d in "$debs"/*.deb; do dpkg -x "$d" "$deps"; done
+export LD_LIBRARY_PATH=$deps/usr/lib/x86_64-linux-gnu${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+export PKG_CONFIG_SYSROOT_DIR=$deps PKG_CONFIG_PATH=$deps/usr/lib/x86_64-linux-gnu/pkgconfig
+
+# ---- Build ----
+t0=$(date +%s)
+gen=(); command -v ninja >/dev/null && gen=(-G Ninja)
+cmake -S "$src" -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DCLPT_WERROR=ON \
+  -DCMAKE_PREFIX_PATH="$deps/usr" -DCLPT_SHARED_DIR="$shared" -DCLPT_TEST_DEVICE=nvidia \
+  > "$out/configure.log" 2>&1 || { note "configure FAILED (configure.log)"; tail -30 "$out/configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" > "$out/build.log" 2>&1 || { note "build FAILED (build.log)"; grep -m20 -B2 -A6 error "$out/build.log"; exit 1; }
+note "build: $(( $(date +%s) - t0 )) s"
+"$build/host/clpt" info > "$out/info.txt" 2>&1
+note ""; note '```'; cat "$out/info.txt" >> "$summary"; note '```'
+
+# ---- Tests on the NVIDIA device ----
+t0=$(date +%s)
+ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/ctest-nvidia.log" 2>&1
+rc=$?
+note ""
+note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/ctest-nvidia.log")"
+grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/ctest-nvidia.log" | tee -a "$summary"
+
+# ---- Benchmarks and renders, NVIDIA and PoCL ----
+for dev in nvidia cpu; do
+  "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/bench-$dev.md" 2>&1
+  note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/bench-$dev.md" >> "$summary"
+  "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
+    --seed 1 --quiet >> "$out/render.log" 2>&1
+  note "render cornell-$dev.exr: exit $?"
+done
+exit $rc
