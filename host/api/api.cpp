@@ -227,6 +227,15 @@ clpt_status clpt_scene_get_info(clpt_scene scene, clpt_scene_info* info) {
   return CLPT_OK;
 }
 
+uint32_t clpt_scene_warning_count(clpt_scene scene) {
+  return scene ? static_cast<uint32_t>(scene->scene.warnings.size()) : 0u;
+}
+
+const char* clpt_scene_warning(clpt_scene scene, uint32_t index) {
+  if (!scene || index >= scene->scene.warnings.size()) return nullptr;
+  return scene->scene.warnings[index].c_str();
+}
+
 void clpt_scene_release(clpt_scene scene) { delete scene; }
 
 // ---- Renderers ----

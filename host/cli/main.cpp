@@ -223,6 +223,8 @@ int cmd_render(int argc, char** argv) {
   clpt_device_get_info(c.ctx, device_index, &di);
   const bool progress = !quiet && isatty(STDERR_FILENO);
   if (!quiet) {
+    for (uint32_t i = 0; i < clpt_scene_warning_count(c.scene); ++i)
+      std::fprintf(stderr, "clpt: warning: %s\n", clpt_scene_warning(c.scene, i));
     clpt_scene_info si;
     clpt_scene_get_info(c.scene, &si);
     std::fprintf(stderr, "clpt: %s: %llu triangles, %ux%u, %u spp on %s\n",

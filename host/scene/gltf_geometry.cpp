@@ -70,9 +70,29 @@ class Builder {
  public:
   Builder(const Context& ctx, Scene& scene) : ctx_(ctx), scene_(scene) {}
 
+  // Textures are not sampled yet: materials render with their factors alone, which can look very
+  // different (an emissive texture's factor is often 1 — the whole surface glows). Say so.
+  void warn_unapplied_textures() {
+    size_t with_textures = 0;
+    std::string first;
+    for (const tinygltf::Material& m : ctx_.model.materials) {
+      const auto& pbr = m.pbrMetallicRoughness;
+      if (pbr.baseColorTexture.index >= 0 || pbr.metallicRoughnessTexture.index >= 0 ||
+          m.emissiveTexture.index >= 0 || m.normalTexture.index >= 0 || m.occlusionTexture.index >= 0) {
+        if (with_textures++ == 0) first = m.name.empty() ? "unnamed" : "'" + m.name + "'";
+      }
+    }
+    if (with_textures > 0)
+      scene_.warnings.push_back(std::to_string(with_textures) + " material(s) (first: " + first +
+                                ") use textures, which this version does not apply: rendered "
+                                "with their factors only (an emissive texture's factor alone makes "
+                                "the whole surface glow)");
+  }
+
   void build() {
     scene_.materials = convert_materials(ctx_);
     file_materials_ = uint32_t(scene_.materials.size());
+    warn_unapplied_textures();
     mesh_cache_.resize(ctx_.model.meshes.size());
 
     const std::vector<Instance> instances = traverse(scene_roots());

@@ -139,14 +139,19 @@ int main(int argc, char** argv) {
 
   if (want("build")) {
     section("Kernel build (Cornell box program)");
-    std::printf("| case | seconds | from cache |\n|---|---:|---|\n");
+    // PoCL compiles machine code lazily at the first launch of a work-group size, so the first
+    // launch (1 sample at 64x64) is timed too: build + first launch is what a user waits for.
+    std::printf("| case | build s | from cache | first launch s |\n|---|---:|---|---:|\n");
     clpt_scene s = load(ctx, "");
     for (int k = 0; k < 2; ++k) {
       clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
       clpt_render_stats st;
       clpt_renderer_get_stats(r, &st);
-      std::printf("| %s | %.3f | %s |\n", k == 0 ? "cold (empty clpt cache)" : "cached", st.kernel_build_seconds,
-                  st.kernel_from_cache ? "yes" : "no");
+      auto t0 = Clock::now();
+      clpt_renderer_render(r, 1);
+      double first = since(t0);
+      std::printf("| %s | %.3f | %s | %.3f |\n", k == 0 ? "cold (empty clpt cache)" : "cached",
+                  st.kernel_build_seconds, st.kernel_from_cache ? "yes" : "no", first);
       clpt_renderer_release(r);
     }
     clpt_scene_release(s);

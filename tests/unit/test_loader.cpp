@@ -765,7 +765,9 @@ TEST(LoaderScenes, DamagedHelmetWithCameraAndSun) {
   ASSERT_TRUE(s.has_sun);
   expect_vec(s.sun.direction, glm::normalize(glm::vec3(0.4f, 1.0f, 0.6f)), 1e-4f);
   expect_vec(s.sun.irradiance, {3, 3, 3});
-  for (const std::string& w : s.warnings) ADD_FAILURE() << "unexpected warning: " << w;
+  // The only warning is the one about textures not being applied yet.
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("use textures"), std::string::npos) << s.warnings[0];
 }
 
 TEST(LoaderScenes, DamagedHelmetGrid) {

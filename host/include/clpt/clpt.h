@@ -151,6 +151,12 @@ CLPT_API clpt_status clpt_scene_load_memory(clpt_context ctx, const void* data, 
 CLPT_API clpt_status clpt_scene_load_default(clpt_context ctx, clpt_scene* out);
 
 CLPT_API clpt_status clpt_scene_get_info(clpt_scene scene, clpt_scene_info* info);
+
+/* Things the loader skipped or could not honour (one line each, e.g. point primitives, unapplied
+ * textures). Returns the number of warnings; clpt_scene_warning(scene, i) is warning i (NULL when i
+ * is out of range), valid while the scene lives. */
+CLPT_API uint32_t clpt_scene_warning_count(clpt_scene scene);
+CLPT_API const char* clpt_scene_warning(clpt_scene scene, uint32_t index);
 CLPT_API void clpt_scene_release(clpt_scene scene);
 
 /* ---- Renderers ---- */
