@@ -1,0 +1,142 @@
+// The same image on every device: renders of the same scene on device A (CLPT_TEST_DEVICE) and
+// device B (CLPT_TEST_DEVICE_B, default the same device) must agree per pixel by a Welch t-test
+// with Šidák-corrected significance; ≥ 99.75 % of pixels must pass. In CI both are PoCL with
+// different launch splits; on the GPU machine A is NVIDIA and B PoCL (tests/gpu/run.sh).
+// Also a negative control: a slightly brighter light must be detected as different.
+#include <cstdio>
+
+#include "gltf_builder.h"
+#include "test_util.h"
+#include "zstats.h"
+
+namespace {
+
+struct Devices {
+  clpt_context ctx = nullptr;
+  int32_t a = -1, b = -1;
+  Devices() {
+    ctx = clpt_test::make_context();
+    if (!ctx) return;
+    a = clpt_test::test_device_index(ctx);
+    uint32_t idx = 0;
+    std::string spec_b = clpt_test::env_or("CLPT_TEST_DEVICE_B", clpt_test::device_spec().c_str());
+    if (clpt_device_select(ctx, spec_b.c_str(), &idx) == CLPT_OK) b = int32_t(idx);
+  }
+  ~Devices() { clpt_context_release(ctx); }
+};
+
+Devices& devices() {
+  static Devices d;
+  return d;
+}
+
+// B batches, batch k rendered with seed `seed0 + k` and `spp` samples; each batch's mean image.
+std::vector<std::vector<float>> render_batches(clpt_scene scene, int32_t device, uint32_t w, uint32_t h,
+                                               uint32_t spp, int batches, uint32_t seed0,
+                                               uint32_t samples_per_launch) {
+  std::vector<std::vector<float>> out;
+  for (int k = 0; k < batches; ++k) {
+    clpt_renderer_settings rs;
+    clpt_renderer_settings_default(&rs);
+    rs.width = w;
+    rs.height = h;
+    rs.seed = seed0 + uint32_t(k);
+    rs.samples_per_launch = samples_per_launch;
+    clpt_renderer r = nullptr;
+    EXPECT_EQ(clpt_renderer_create(devices().ctx, scene, device, &rs, &r), CLPT_OK)
+        << clpt_context_last_error(devices().ctx);
+    if (!r) return out;
+    EXPECT_EQ(clpt_renderer_render(r, spp), CLPT_OK) << clpt_renderer_last_error(r);
+    std::vector<float> img(size_t(w) * h * 4);
+    EXPECT_EQ(clpt_renderer_read_linear(r, img.data(), img.size()), CLPT_OK);
+    out.push_back(std::move(img));
+    clpt_renderer_release(r);
+  }
+  return out;
+}
+
+clpt_test::ZTestResult compare(clpt_scene sa, clpt_scene sb, uint32_t seed_b0) {
+  const uint32_t w = 24, h = 24, spp = 16;
+  const int batches = 48;
+  auto a = clpt_test::batch_statistics(render_batches(sa, devices().a, w, h, spp, batches, 100, 1));
+  auto b = clpt_test::batch_statistics(render_batches(sb, devices().b, w, h, spp, batches, seed_b0, 0));
+  clpt_test::ZTestResult r = clpt_test::z_test(a, b);
+  std::printf("pixels %zu, tested %zu, failed %zu, pass %.4f, min p %.3g\n", size_t(w) * h, r.tested, r.failed,
+              r.pass_fraction, r.min_p);
+  return r;
+}
+
+std::string sun_scene_json(float light_scale) {
+  clpt_test::GltfBuilder b;
+  clpt_test::GltfMaterial rough_metal, plastic, floor, lamp;
+  rough_metal.base[0] = 0.9f, rough_metal.base[1] = 0.6f, rough_metal.base[2] = 0.3f;
+  rough_metal.metallic = 1.0f, rough_metal.roughness = 0.35f;
+  plastic.base[0] = 0.2f, plastic.base[1] = 0.5f, plastic.base[2] = 0.8f, plastic.roughness = 0.5f;
+  floor.base[0] = floor.base[1] = floor.base[2] = 0.7f;
+  lamp.base[0] = lamp.base[1] = lamp.base[2] = 0.0f;
+  lamp.emissive[0] = lamp.emissive[1] = lamp.emissive[2] = 1.0f;
+  lamp.emissive_strength = 8.0f * light_scale;
+  b.materials = {rough_metal, plastic, floor, lamp};
+  b.meshes.push_back(clpt_test::uv_sphere(-0.6f, 0.0f, 0.0f, 0.5f, 16, 32, 0));
+  b.meshes.push_back(clpt_test::uv_sphere(0.6f, 0.0f, 0.0f, 0.5f, 16, 32, 1));
+  clpt_test::GltfMesh ground;
+  ground.positions = {-3, -0.5f, -3, 3, -0.5f, -3, 3, -0.5f, 3, -3, -0.5f, 3};
+  ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+  ground.indices = {0, 2, 1, 0, 3, 2};
+  ground.material = 2;
+  b.meshes.push_back(ground);
+  clpt_test::GltfMesh quad;  // a small emissive quad above, facing down
+  quad.positions = {-0.4f, 1.5f, -0.4f, 0.4f, 1.5f, -0.4f, 0.4f, 1.5f, 0.4f, -0.4f, 1.5f, 0.4f};
+  quad.normals = {0, -1, 0, 0, -1, 0, 0, -1, 0, 0, -1, 0};
+  quad.indices = {0, 1, 2, 0, 2, 3};
+  quad.material = 3;
+  b.meshes.push_back(quad);
+  b.camera = true;
+  b.cam_pos[1] = 0.4f;
+  b.sun = true;
+  b.sun_rot_x = -0.9f;
+  b.sun_intensity = 2.0f * light_scale;
+  return b.json();
+}
+
+clpt_scene load_json(const std::string& js) {
+  clpt_scene s = nullptr;
+  EXPECT_EQ(clpt_scene_load_memory(devices().ctx, js.data(), js.size(), nullptr, "equivalence scene", &s), CLPT_OK)
+      << clpt_context_last_error(devices().ctx);
+  return s;
+}
+
+#define REQUIRE_DEVICES()                                                                          \
+  if (devices().a < 0 || devices().b < 0) GTEST_SKIP() << "devices '" << clpt_test::device_spec() \
+                                                        << "' / CLPT_TEST_DEVICE_B not available"
+
+TEST(Equivalence, CornellBoxSameSeedsAgree) {
+  REQUIRE_DEVICES();
+  clpt_scene s = nullptr;
+  ASSERT_EQ(clpt_scene_load_default(devices().ctx, &s), CLPT_OK);
+  clpt_test::ZTestResult r = compare(s, s, 100);
+  EXPECT_GE(r.pass_fraction, 0.9975);
+  clpt_scene_release(s);
+}
+
+TEST(Equivalence, SunAndEmitterSceneIndependentSeedsAgree) {
+  REQUIRE_DEVICES();
+  clpt_scene s = load_json(sun_scene_json(1.0f));
+  clpt_test::ZTestResult r = compare(s, s, 5000);
+  EXPECT_GE(r.pass_fraction, 0.9975);
+  EXPECT_GT(r.tested, 250u) << "most pixels should see the lit objects";
+  clpt_scene_release(s);
+}
+
+// Negative control: the test must see a 10 % brighter light. Otherwise a pass above means nothing.
+TEST(Equivalence, DetectsABrighterLight) {
+  REQUIRE_DEVICES();
+  clpt_scene s = load_json(sun_scene_json(1.0f));
+  clpt_scene brighter = load_json(sun_scene_json(1.1f));
+  clpt_test::ZTestResult r = compare(s, brighter, 5000);
+  EXPECT_LT(r.pass_fraction, 0.9) << "a 10 % brighter light went unnoticed";
+  clpt_scene_release(s);
+  clpt_scene_release(brighter);
+}
+
+}  // namespace
