@@ -4,3 +4,6 @@
 add_executable(clpt_bench clpt_bench.cpp)
 target_link_libraries(clpt_bench PRIVATE clpt_lib clpt_warnings)
 target_compile_definitions(clpt_bench PRIVATE CLPT_SHARED_DIR_DEFAULT="${CLPT_SHARED_DIR}")
+
+add_executable(clpt_trace_bench trace_bench.cpp)
+target_link_libraries(clpt_trace_bench PRIVATE clpt_lib clpt_warnings)

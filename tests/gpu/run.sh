@@ -50,7 +50,8 @@ note ""; note '```'; cat "$out/info.txt" >> "$summary"; note '```'
 
 # ---- Tests on the NVIDIA device ----
 t0=$(date +%s)
-ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/ctest-nvidia.log" 2>&1
+# Device B of the equivalence tests: PoCL on this machine's CPUs (NVIDIA vs PoCL Z-test).
+CLPT_TEST_DEVICE_B=cpu ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/ctest-nvidia.log" 2>&1
 rc=$?
 note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/ctest-nvidia.log")"
