@@ -61,6 +61,10 @@ grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/ctest-nvidia.log" 
 for dev in nvidia cpu; do
   "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/bench-$dev.md" 2>&1
   note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/bench-$dev.md" >> "$summary"
+  "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+    "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
+    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/trace-$dev.md" 2>&1
+  note ""; note "### clpt_trace_bench --device $dev (exit $?)"; cat "$out/trace-$dev.md" >> "$summary"
   "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
     --seed 1 --quiet >> "$out/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
