@@ -9,6 +9,12 @@
 # DEBS_DIR: the .deb files of libglm-dev libtinygltf-dev libtinygltf2d nlohmann-json3-dev libstb-dev
 #           libstb0 libtinyexr-dev libtinyexr1d libgtest-dev (`apt-get download` them on Debian 12).
 # SHARED_DIR: a copy of the project's shared folder (scenes/, references/) or a subset of it.
+#
+# With the `device` tool (which copies the working tree, uncommitted edits included), run the
+# committed tree: here `git archive -o .gpu/src.tar HEAD`, then in one call with carry [".gpu"]:
+#   r=$(pwd); mkdir -p /tmp/src && tar -xf .gpu/src.tar -C /tmp/src && cd /tmp/src &&
+#   bash tests/gpu/run.sh $r/.gpu/debs $r/.gpu/shared
+# $OUT gets summary.md (everything measured), logs.tar.gz and the two renders.
 set -uo pipefail
 debs=$(realpath "${1:?DEBS_DIR}")
 shared=$(realpath "${2:?SHARED_DIR}")
@@ -16,7 +22,8 @@ out=${OUT:-/tmp/clpt-gpu-out}
 src=$(pwd)
 build=/tmp/clpt-gpu-build
 deps=/tmp/clpt-gpu-deps
-mkdir -p "$out"
+rm -rf "$build"
+mkdir -p "$out" "$out/logs"
 summary=$out/summary.md
 : > "$summary"
 note() { echo "$*" | tee -a "$summary"; }
@@ -26,10 +33,10 @@ mkdir -p /tmp/vendors
 echo /usr/lib/libnvidia-opencl.so.1 > /tmp/vendors/nvidia.icd
 cp /etc/OpenCL/vendors/*.icd /tmp/vendors/ 2>/dev/null
 export OCL_ICD_VENDORS=/tmp/vendors
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader > "$out/gpu.txt" 2>&1
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader > "$out/logs/gpu.txt" 2>&1
 note "# clpt on the GPU machine"
 note ""
-note "GPU: $(cat "$out/gpu.txt")"
+note "GPU: $(cat "$out/logs/gpu.txt")"
 
 # ---- Dependencies: Debian packages unpacked (never into /) ----
 rm -rf "$deps" && mkdir -p "$deps"
@@ -42,31 +49,33 @@ t0=$(date +%s)
 gen=(); command -v ninja >/dev/null && gen=(-G Ninja)
 cmake -S "$src" -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DCLPT_WERROR=ON \
   -DCMAKE_PREFIX_PATH="$deps/usr" -DCLPT_SHARED_DIR="$shared" -DCLPT_TEST_DEVICE=nvidia \
-  > "$out/configure.log" 2>&1 || { note "configure FAILED (configure.log)"; tail -30 "$out/configure.log"; exit 1; }
-cmake --build "$build" -j "$(nproc)" > "$out/build.log" 2>&1 || { note "build FAILED (build.log)"; grep -m20 -B2 -A6 error "$out/build.log"; exit 1; }
+  > "$out/logs/configure.log" 2>&1 || { note "configure FAILED (logs/configure.log)"; tail -30 "$out/logs/configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" > "$out/logs/build.log" 2>&1 || { note "build FAILED (build.log)"; grep -m20 -B2 -A6 error "$out/logs/build.log"; exit 1; }
 note "build: $(( $(date +%s) - t0 )) s"
-"$build/host/clpt" info > "$out/info.txt" 2>&1
-note ""; note '```'; cat "$out/info.txt" >> "$summary"; note '```'
+"$build/host/clpt" info > "$out/logs/info.txt" 2>&1
+note ""; note '```'; cat "$out/logs/info.txt" >> "$summary"; note '```'
 
 # ---- Tests on the NVIDIA device ----
 t0=$(date +%s)
 # Device B of the equivalence tests: PoCL on this machine's CPUs (NVIDIA vs PoCL Z-test).
-CLPT_TEST_DEVICE_B=cpu ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/ctest-nvidia.log" 2>&1
+CLPT_TEST_DEVICE_B=cpu ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
 rc=$?
 note ""
-note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/ctest-nvidia.log")"
-grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/ctest-nvidia.log" | tee -a "$summary"
+note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
+grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/logs/ctest-nvidia.log" | tee -a "$summary"
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 for dev in nvidia cpu; do
-  "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/bench-$dev.md" 2>&1
-  note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/bench-$dev.md" >> "$summary"
+  "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/logs/bench-$dev.md" 2>&1
+  note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
-    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/trace-$dev.md" 2>&1
-  note ""; note "### clpt_trace_bench --device $dev (exit $?)"; cat "$out/trace-$dev.md" >> "$summary"
+    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
+  note ""; note "### clpt_trace_bench --device $dev (exit $?)"; cat "$out/logs/trace-$dev.md" >> "$summary"
   "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
-    --seed 1 --quiet >> "$out/render.log" 2>&1
+    --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
 done
+# The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
+tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"
 exit $rc
