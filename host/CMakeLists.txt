@@ -11,36 +11,25 @@ macro(clpt_module name dir)
 endmacro()
 
 # ---- Embedded kernel sources and data ----
-file(GLOB_RECURSE CLPT_KERNEL_FILES CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/kernels
-     ${PROJECT_SOURCE_DIR}/kernels/*.cl ${PROJECT_SOURCE_DIR}/kernels/*.h)
-set(CLPT_KERNEL_ABS "")
-foreach(f IN LISTS CLPT_KERNEL_FILES)
-  list(APPEND CLPT_KERNEL_ABS ${PROJECT_SOURCE_DIR}/kernels/${f})
-endforeach()
-# The file list travels as one "|"-separated argument (a ";" would end the shell command).
-string(REPLACE ";" "|" CLPT_KERNEL_FILES_ARG "${CLPT_KERNEL_FILES}")
-add_custom_command(
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
-          -DBASE_DIR=${PROJECT_SOURCE_DIR}/kernels -DSYMBOL=kEmbeddedKernels
-          "-DFILES=${CLPT_KERNEL_FILES_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  DEPENDS ${CLPT_KERNEL_ABS} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding kernel sources" VERBATIM)
+# clpt_embed(OUTPUT SYMBOL BASE_DIR GLOB...): a generated .cpp holding the files under BASE_DIR that
+# match the globs, looked up by their path relative to BASE_DIR (cmake/embed_files.cmake).
+function(clpt_embed output symbol base_dir)
+  file(GLOB_RECURSE files CONFIGURE_DEPENDS RELATIVE ${base_dir} ${ARGN})
+  list(TRANSFORM files PREPEND ${base_dir}/ OUTPUT_VARIABLE abs)
+  # The file list travels as one "|"-separated argument (a ";" would end the shell command).
+  string(REPLACE ";" "|" files_arg "${files}")
+  add_custom_command(
+    OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${output} -DBASE_DIR=${base_dir} -DSYMBOL=${symbol}
+            "-DFILES=${files_arg}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    DEPENDS ${abs} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    COMMENT "Embedding ${symbol}" VERBATIM)
+endfunction()
 
-file(GLOB CLPT_DATA_FILES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/data
-     ${CMAKE_CURRENT_SOURCE_DIR}/data/*.gltf)
-set(CLPT_DATA_ABS "")
-foreach(f IN LISTS CLPT_DATA_FILES)
-  list(APPEND CLPT_DATA_ABS ${CMAKE_CURRENT_SOURCE_DIR}/data/${f})
-endforeach()
-string(REPLACE ";" "|" CLPT_DATA_FILES_ARG "${CLPT_DATA_FILES}")
-add_custom_command(
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
-          -DBASE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data -DSYMBOL=kEmbeddedData
-          "-DFILES=${CLPT_DATA_FILES_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  DEPENDS ${CLPT_DATA_ABS} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding data files" VERBATIM)
+set(kdir ${PROJECT_SOURCE_DIR}/kernels)
+clpt_embed(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp kEmbeddedKernels ${kdir} ${kdir}/*.cl ${kdir}/*.h)
+set(ddir ${CMAKE_CURRENT_SOURCE_DIR}/data)
+clpt_embed(${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp kEmbeddedData ${ddir} ${ddir}/*.gltf)
 
 # ---- Stages ----
 clpt_module(clpt_core core ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
