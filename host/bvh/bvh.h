@@ -50,6 +50,10 @@ inline uint32_t bvh_stack_size(const Bvh& bvh) { return bvh.depth > 0 ? bvh.dept
 // treated as empty (it bounds nothing and its centroid counts as the origin).
 Bvh build_bvh(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings = {});
 
+// build_bvh on its portable code path only (no ISA-specific kernels, which build_bvh picks at run
+// time where the CPU has them). The result is bit-identical on every machine; tests compare them.
+Bvh build_bvh_portable(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings = {});
+
 // ---- Host reference traversal (tests) ----
 struct HostRay {
   glm::vec3 origin;

@@ -9,8 +9,10 @@
 #include <cstring>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <random>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -443,6 +445,135 @@ TEST(BvhBuild, SahCostBeatsMedianSplitOnSkewedInput) {
   double median = median_sah(bounds, {});
   std::cout << "[ skewed ] SAH cost " << bvh.sah_cost << ", object median " << median << "\n";
   EXPECT_LT(bvh.sah_cost, 0.8 * median);
+}
+
+// Soup with the boxes a loader can hand over: NaN, infinite, signed zeros, exact duplicates.
+std::vector<Aabb> hostile_bounds(int n, uint32_t seed) {
+  auto b = bounds_of(soup(n, 0.05f, seed));
+  const float nan = std::nanf("");
+  for (size_t i = 0; i < b.size(); ++i) {
+    if (i % 7 == 0) b[i].min.y = nan;
+    if (i % 11 == 0) b[i].max.x = kInf;
+    if (i % 13 == 0) b[i].min.z = -kInf;
+    if (i % 5 == 0) b[i].min.x = -0.0f, b[i].max.x = 0.0f;
+    if (i % 17 == 0 && i > 0) b[i] = b[i - 1];
+  }
+  return b;
+}
+
+bool same_bvh(const Bvh& a, const Bvh& b) {
+  return a.nodes.size() == b.nodes.size() && a.triangle_order == b.triangle_order && a.depth == b.depth &&
+         a.leaf_count == b.leaf_count && std::memcmp(&a.sah_cost, &b.sah_cost, sizeof(double)) == 0 &&
+         std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(BvhNode)) == 0;
+}
+
+// build_bvh runs AVX-512 kernels where the CPU has them; they do the portable path's float
+// operations in the same order, so the trees are identical bit for bit. (Without AVX-512 both calls
+// take the portable path and this checks determinism.) Sizes straddle the partition's 32-record
+// blocks and its 96-record tail; every tree is also checked for the invariants.
+TEST(BvhBuild, PortablePathBuildsTheSameTree) {
+  std::vector<std::pair<std::string, std::vector<Aabb>>> inputs = {
+      {"soup", bounds_of(soup(5000, 0.05f, 1))},
+      {"icosphere", bounds_of(icosphere(4, 1.0f, {0, 0, 0}).tris())},
+      {"grid", bounds_of(grid(100, 50).tris())},
+      {"coincident", bounds_of(coincident(1000))},
+      {"skewed", bounds_of(skewed(4000, 3))},
+      {"hostile", hostile_bounds(3000, 4)},
+      {"hostile small", hostile_bounds(40, 5)}};
+  for (int n : {5, 16, 17, 31, 32, 33, 63, 64, 65, 95, 96, 97, 127, 129, 200, 1000, 8191, 8193}) {
+    inputs.push_back({"soup " + std::to_string(n), bounds_of(soup(n, 0.1f, 100 + n))});
+  }
+  std::vector<BvhBuildSettings> settings(6);
+  settings[1].bin_count = 2;
+  settings[2].bin_count = 64;
+  settings[3].max_leaf_size = settings[3].max_leaf_size_hard = 1;
+  settings[4].max_leaf_size = 2, settings[4].max_leaf_size_hard = 8;
+  settings[5].max_depth = 3;
+  for (const auto& [name, bounds] : inputs) {
+    for (size_t k = 0; k < settings.size(); ++k) {
+      const Bvh fast = clpt::build_bvh(bounds, settings[k]);
+      const Bvh portable = clpt::build_bvh_portable(bounds, settings[k]);
+      EXPECT_TRUE(same_bvh(fast, portable)) << name << ", settings " << k;
+      check_tree(fast, bounds, settings[k]);
+    }
+  }
+}
+
+// Reference greedy top-down SAH builds over all the triangles at once (one small subtree): the
+// candidates are the planes between distinct centroids (exact) or only the bin boundaries of each
+// node's 16-bin centroid grid (binned), costs and termination in float as the builder computes them.
+double greedy_sah(const std::vector<Aabb>& b, const BvhBuildSettings& s, bool binned) {
+  auto box_of_set = [&](const std::vector<uint32_t>& set) {
+    Aabb r;
+    for (uint32_t i : set) r.min = glm::min(r.min, b[i].min), r.max = glm::max(r.max, b[i].max);
+    return r;
+  };
+  auto area = [](const Aabb& a) {
+    const glm::vec3 e = glm::max(a.max - a.min, glm::vec3(0.0f));
+    return e.x * e.y + e.y * e.z + e.z * e.x;
+  };
+  double sah = 0.0;
+  std::function<void(const std::vector<uint32_t>&)> node = [&](const std::vector<uint32_t>& set) {
+    const uint32_t n = static_cast<uint32_t>(set.size());
+    const Aabb box = box_of_set(set);
+    if (n <= s.max_leaf_size) {
+      sah += s.triangle_cost * n * double(area(box));
+      return;
+    }
+    float best = kInf;
+    std::vector<uint32_t> best_left;
+    for (int a = 0; a < 3; ++a) {
+      auto c = [&](uint32_t i) { return b[i].min[a] + b[i].max[a]; };
+      std::vector<uint32_t> q = set;
+      std::sort(q.begin(), q.end(), [&](uint32_t x, uint32_t y) { return c(x) < c(y); });
+      const float lo = c(q.front()), e = c(q.back()) - lo, scale = 16.0f / e;
+      auto bin = [&](uint32_t i) { return std::min(15, int(std::max((c(i) - lo) * scale, 0.0f))); };
+      for (uint32_t k = 1; k < n; ++k) {
+        if (!(c(q[k - 1]) < c(q[k])) || (binned && !(bin(q[k - 1]) < bin(q[k])))) continue;
+        const std::vector<uint32_t> l(q.begin(), q.begin() + k), r(q.begin() + k, q.end());
+        const float cost = area(box_of_set(l)) * float(k) + area(box_of_set(r)) * (float(n) - float(k));
+        if (cost < best) best = cost, best_left = l;
+      }
+    }
+    const float a = area(box);
+    if (n <= s.max_leaf_size_hard && !(s.traversal_cost * a + s.triangle_cost * best < s.triangle_cost * float(n) * a)) {
+      sah += s.triangle_cost * n * double(a);
+      return;
+    }
+    sah += s.traversal_cost * double(a);
+    std::vector<uint32_t> right;
+    std::sort(best_left.begin(), best_left.end());
+    std::set_difference(set.begin(), set.end(), best_left.begin(), best_left.end(), std::back_inserter(right));
+    node(best_left);
+    node(right);
+  };
+  std::vector<uint32_t> all(b.size());
+  for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  node(all);
+  return sah / area(box_of_set(all));
+}
+
+// Small subtrees are built from an exact sweep and from emulated binning wherever the two greedy
+// choices differ, keeping the cheaper: never worse than either greedy build.
+TEST(BvhBuild, SmallSubtreesAreNoWorseThanGreedyExactOrBinned) {
+  std::mt19937 rng(77);
+  int better_than_binned = 0, better_than_exact = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 9 + trial % 8;  // 9..16: one small subtree with a split at its root
+    const auto bounds = bounds_of(soup(n, 0.3f, rng()));
+    const BvhBuildSettings s;
+    const Bvh bvh = clpt::build_bvh(bounds, s);
+    check_tree(bvh, bounds, s);
+    if (bvh.leaf_count == 1) continue;  // the root stayed a leaf (counted differently)
+    const double exact = greedy_sah(bounds, s, false), binned = greedy_sah(bounds, s, true);
+    EXPECT_LE(bvh.sah_cost, exact * (1 + 1e-6)) << "trial " << trial;
+    EXPECT_LE(bvh.sah_cost, binned * (1 + 1e-6)) << "trial " << trial;
+    better_than_binned += bvh.sah_cost < binned * (1 - 1e-6);
+    better_than_exact += bvh.sah_cost < exact * (1 - 1e-6);
+  }
+  std::cout << "[ small subtrees ] of 300: " << better_than_binned << " cheaper than greedy binning, "
+            << better_than_exact << " cheaper than the greedy exact sweep\n";
+  EXPECT_GT(better_than_binned, 0) << "the exact sweep should improve on binning somewhere";
 }
 
 // ---- Triangle test ----
