@@ -10,6 +10,8 @@ packages=(
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd   # OpenCL loader + headers, PoCL CPU device
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libtinyexr-dev
   libgtest-dev libbenchmark-dev
+  libglfw3-dev libgl-dev libopengl-dev libimgui-dev   # the viewer (clpt view)
+  xvfb xauth libgl1-mesa-dri                          # viewer tests: X server, Mesa llvmpipe GL
 )
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then

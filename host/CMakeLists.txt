@@ -59,3 +59,25 @@ target_link_libraries(clpt_lib PUBLIC clpt_scene clpt_bvh clpt_film clpt_device 
 # ---- Clients ----
 add_executable(clpt cli/main.cpp)
 target_link_libraries(clpt PRIVATE clpt_lib clpt_warnings)
+
+# ---- The viewer (`clpt view`): GLFW + OpenGL 3.3 core + Dear ImGui, built when all are found ----
+# Debian: libglfw3-dev, libgl-dev + libopengl-dev, libimgui-dev (its static library carries the
+# GLFW and OpenGL3 backends). It is a client of the C API like the CLI.
+if(CLPT_BUILD_VIEWER)
+  find_package(glfw3 3.3 QUIET)
+  find_package(OpenGL QUIET)
+  find_package(Threads REQUIRED)
+  pkg_check_modules(IMGUI QUIET IMPORTED_TARGET imgui)
+  if(glfw3_FOUND AND OPENGL_FOUND AND TARGET OpenGL::GL AND IMGUI_FOUND)
+    file(GLOB _viewer_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/*.cpp)
+    add_library(clpt_viewer STATIC ${_viewer_srcs})
+    target_link_libraries(clpt_viewer PRIVATE clpt_lib clpt_warnings glfw OpenGL::GL PkgConfig::IMGUI
+                                              PkgConfig::STB Threads::Threads)
+    target_link_libraries(clpt PRIVATE clpt_viewer)
+    target_compile_definitions(clpt PRIVATE CLPT_HAVE_VIEWER)
+    message(STATUS "clpt view: building the viewer (GLFW ${glfw3_VERSION}, Dear ImGui ${IMGUI_VERSION})")
+  else()
+    message(STATUS "clpt view: not built (needs GLFW 3.3, OpenGL and Dear ImGui: libglfw3-dev "
+                   "libgl-dev libopengl-dev libimgui-dev)")
+  endif()
+endif()

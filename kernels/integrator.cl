@@ -7,53 +7,28 @@
  * lighting is computed: 0 shows emitters seen directly, 1 is direct lighting, and so on.
  *
  * Features absent from a scene are compiled out by the host's -D options (CLPT_HAS_SUN,
- * CLPT_HAS_EMISSIVE, CLPT_HAS_VERTEX_NORMALS); settings users change live in RenderParams. */
+ * CLPT_HAS_EMISSIVE, CLPT_HAS_VERTEX_NORMALS, and the material features of kernels/material.cl:
+ * textures, normal maps, vertex colours, alpha MASK / BLEND, single-sided); settings users change
+ * live in RenderParams. Paths carry a ray cone for the texture LOD (kernels/material.cl). */
 #include "common.h"
 #include "sampler.h"
+#include "material.cl" /* before intersect.cl: it may define the hit filter */
 #include "intersect.cl"
 #include "camera.cl"
 #include "bsdf_gltf.cl"
 #include "light_emissive.cl"
+
+#ifdef CLPT_HIT_FILTER
+#define CLPT_TRACE_FILTER , &filter
+#else
+#define CLPT_TRACE_FILTER
+#endif
 
 /* Power heuristic (β = 2) weight of a strategy with pdf a against one with pdf b. */
 float mis_power(float a, float b) {
   float a2 = a * a;
   float b2 = b * b;
   return a2 > 0.0f ? a2 / (a2 + b2) : 0.0f;
-}
-
-typedef struct SurfaceHit {
-  float3 position;
-  float3 geometric_normal; /* unit, front side (counter-clockwise winding) */
-  float3 shading_normal;   /* unit, same side as geometric_normal */
-  uint material;
-} SurfaceHit;
-
-/* ---- Surface reconstruction ---- */
-SurfaceHit surface_at(__global const TriangleGeom* tris, __global const TriangleShade* shade,
-                      __global const Vertex* vertices, const Hit* hit) {
-  TriangleGeom g = tris[hit->triangle];
-  TriangleShade s = shade[hit->triangle];
-  float3 v0 = xyz(g.v0), v1 = xyz(g.v1), v2 = xyz(g.v2);
-  float w = 1.0f - hit->u - hit->v;
-  SurfaceHit sh;
-  /* Barycentric reconstruction keeps the point on the triangle's plane (o + t·d does not). */
-  sh.position = w * v0 + hit->u * v1 + hit->v * v2;
-  sh.geometric_normal = normalize(cross(v1 - v0, v2 - v0));
-  sh.shading_normal = sh.geometric_normal;
-#ifdef CLPT_HAS_VERTEX_NORMALS
-  float3 ns = w * xyz(vertices[s.i0].normal) + hit->u * xyz(vertices[s.i1].normal) +
-              hit->v * xyz(vertices[s.i2].normal);
-  float ns_len = length(ns);
-  if (ns_len > 0.0f && isfinite(ns_len)) {
-    ns /= ns_len;
-    sh.shading_normal = dot(ns, sh.geometric_normal) < 0.0f ? -ns : ns;
-  }
-#else
-  (void)vertices;
-#endif
-  sh.material = s.material;
-  return sh;
 }
 
 Ray spawn_ray(float3 p, float3 ng, float3 dir, float tmax) {
@@ -65,15 +40,34 @@ Ray spawn_ray(float3 p, float3 ng, float3 dir, float tmax) {
   return r;
 }
 
+/* The ray cone of a camera ray: the pixel's footprint times CLPT_RAY_CONE_SCALE (the footprint of
+ * one of many jittered samples, see kernels/material.cl). */
+RayCone camera_cone(__constant const Camera* cam, uint height) {
+  RayCone c;
+  if (cam->projection == CLPT_CAMERA_ORTHOGRAPHIC) {
+    c.width = CLPT_RAY_CONE_SCALE * 2.0f * cam->tan_half_fov_y / (float)height;
+    c.spread = 0.0f;
+  } else {
+    c.width = 0.0f;
+    c.spread = CLPT_RAY_CONE_SCALE * atan(2.0f * cam->tan_half_fov_y / (float)height);
+  }
+  return c;
+}
+
 /* ---- One path ---- */
 float4 trace_path(__constant const RenderParams* params, __global const BvhNode* nodes,
-                  __global const TriangleGeom* tris, __global const TriangleShade* shade,
-                  __global const Vertex* vertices, __global const Material* materials,
-                  __global const EmissiveTriangle* emitters, uint px, uint py, uint sample_index) {
+                  const SceneBuffers* scene, __global const EmissiveTriangle* emitters, uint px,
+                  uint py, uint sample_index) {
+  __global const TriangleGeom* tris = scene->tris;
   Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index);
   float jx = sampler_next(&smp);
   float jy = sampler_next(&smp);
   Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy);
+  RayCone cone = camera_cone(&params->camera, params->height);
+#ifdef CLPT_HIT_FILTER
+  HitFilter filter;
+  filter.scene = scene;
+#endif
 
   float3 radiance = (float3)(0.0f);
   float3 throughput = (float3)(1.0f);
@@ -82,14 +76,28 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 
   for (uint depth = 0;; ++depth) {
     Hit hit;
-    if (!intersect_closest(nodes, tris, &ray, &hit)) {
+#ifdef CLPT_HIT_FILTER
+    /* One seed for each ray this vertex may trace (always drawn, so the dimensions that follow
+     * do not depend on which rays were traced). */
+    const uint seed_hit = (uint)(sampler_next(&smp) * 16777216.0f);
+    const uint seed_sun = (uint)(sampler_next(&smp) * 16777216.0f);
+    const uint seed_light = (uint)(sampler_next(&smp) * 16777216.0f);
+    (void)seed_sun;
+    (void)seed_light;
+    filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
+    filter.cone = cone;
+#endif
+    if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) {
       radiance += throughput * xyz(params->background);
       break;
     }
     if (depth == 0) alpha = 1.0f;
 
-    SurfaceHit sh = surface_at(tris, shade, vertices, &hit);
-    Material mat = materials[sh.material];
+    /* ---- Surface and material at the hit ---- */
+    const float cone_w = cone.width + cone.spread * hit.t; /* camera and BSDF rays are unit */
+    SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
+    Material mat = scene->materials[sh.material];
+    material_evaluate(scene, &sh, &mat);
     float3 wo = -ray.direction;
 
     /* ---- Emission found by the ray ---- */
@@ -116,8 +124,13 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
       ng = -ng;
       ns = -ns;
     }
-    /* A shading normal that hides wo (interpolation on silhouettes) would make the BRDF black. */
+    /* A shading normal that hides wo (interpolation on silhouettes, normal maps) would make the
+     * BRDF black. */
     if (dot(ns, wo) <= 0.0f) ns = ng;
+    /* Shadow rays start with the cone at this point. */
+    RayCone here;
+    here.width = cone_w;
+    here.spread = cone.spread;
 
     /* ---- Sun: a delta light, sampled only here ---- */
 #ifdef CLPT_HAS_SUN
@@ -128,7 +141,11 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
         float3 f_cos = gltf_bsdf_eval(&mat, ns, wo, wi, &pdf);
         if (max_component(f_cos) > 0.0f) {
           Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
-          if (!intersect_any(nodes, tris, &shadow))
+#ifdef CLPT_HIT_FILTER
+          filter.seed = hash_u32(seed_sun + 0x2545f491u);
+          filter.cone = here;
+#endif
+          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
             radiance += throughput * f_cos * xyz(params->sun_radiance);
         }
       }
@@ -137,20 +154,37 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 
     /* ---- Emissive triangles: next-event estimation with MIS ---- */
 #ifdef CLPT_HAS_EMISSIVE
-    {
+    if (params->emissive_count > 0u) {
       float u_pick = sampler_next(&smp);
       float u0 = sampler_next(&smp);
       float u1 = sampler_next(&smp);
       LightSample ls;
-      if (sample_emissive(emitters, params->emissive_count, tris, shade, materials,
+      if (sample_emissive(emitters, params->emissive_count, tris, scene->shade, scene->materials,
                           params->emissive_total_power, sh.position, u_pick, u0, u1, &ls) &&
           max_component(ls.radiance) > 0.0f) {
         float3 to_light = ls.position - sh.position;
         float dist2 = dot(to_light, to_light);
         float dist = sqrt(dist2);
         float3 wi = to_light / dist;
+#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
+        {
+          /* Emission texture and coverage at the light point, seen from here. */
+          const float light_w = here.width + here.spread * dist;
+#ifdef CLPT_HAS_TEXTURES
+          __global const Material* lm = scene->materials + scene->shade[ls.triangle].material;
+          const TextureRef er = lm->emissive_texture;
+          if (er.texture != CLPT_INVALID_INDEX) {
+            const SurfaceHit lh = surface_at(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+            ls.radiance *= xyz(surface_texture(scene, &lh, &er, true));
+          }
+#endif
+#ifdef CLPT_HAS_ALPHA
+          ls.radiance *= material_coverage(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+#endif
+        }
+#endif
         float cos_l = fabs(dot(ls.normal, wi));
-        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f) {
+        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
           float pdf_bsdf;
           float3 f_cos = gltf_bsdf_eval(&mat, ns, wo, wi, &pdf_bsdf);
           if (max_component(f_cos) > 0.0f) {
@@ -159,7 +193,11 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
             float3 light_point = offset_ray_origin(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal);
             Ray shadow = spawn_ray(sh.position, ng, wi, 1.0f);
             shadow.direction = light_point - shadow.origin;
-            if (!intersect_any(nodes, tris, &shadow)) {
+#ifdef CLPT_HIT_FILTER
+            filter.seed = hash_u32(seed_light + 0x1b873593u);
+            filter.cone = here;
+#endif
+            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
               float pdf_light = ls.pdf_area * dist2 / cos_l;
               radiance += throughput * f_cos * ls.radiance *
                           (mis_power(pdf_light, pdf_bsdf) / pdf_light);
@@ -179,6 +217,9 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
     throughput *= bs.weight;
     prev_bsdf_pdf = bs.pdf;
+    /* The cone continues from here, widened by the lobe (kernels/material.cl). */
+    cone.width = cone_w;
+    cone.spread += 2.0f * gltf_alpha(mat.roughness);
 
     /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
     float u_rr = sampler_next(&smp);
@@ -198,16 +239,30 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 /* ---- Kernel: a tile of rows, every pixel `sample_count` samples ---- */
 __kernel void render(__constant const RenderParams* params, __global const BvhNode* nodes,
                      __global const TriangleGeom* tris, __global const TriangleShade* shade,
-                     __global const Vertex* vertices, __global const Material* materials,
-                     __global const EmissiveTriangle* emitters, __global float4* film_sum,
-                     __global uint* film_count) {
+                     __global const uint* normals, __global const uint* tangents,
+                     __global const float2* uv0, __global const float2* uv1,
+                     __global const uint2* colors, __global const Material* materials,
+                     __global const Texture* textures, __global const TextureLevel* texture_levels,
+                     __global const uint* texels, __global const EmissiveTriangle* emitters,
+                     __global float4* film_sum, __global uint* film_count) {
   uint px = (uint)get_global_id(0);
   uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
+  SceneBuffers scene;
+  scene.tris = tris;
+  scene.shade = shade;
+  scene.normals = normals;
+  scene.tangents = tangents;
+  scene.uv0 = uv0;
+  scene.uv1 = uv1;
+  scene.colors = colors;
+  scene.materials = materials;
+  scene.tex.textures = textures;
+  scene.tex.levels = texture_levels;
+  scene.tex.texels = texels;
   float4 sum = (float4)(0.0f);
   for (uint i = 0; i < params->sample_count; ++i)
-    sum += trace_path(params, nodes, tris, shade, vertices, materials, emitters, px, py,
-                      params->sample_begin + i);
+    sum += trace_path(params, nodes, &scene, emitters, px, py, params->sample_begin + i);
   uint pixel = py * params->width + px;
   film_sum[pixel] += sum;
   film_count[pixel] += params->sample_count;

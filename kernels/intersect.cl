@@ -19,6 +19,14 @@
  *
  * Stack: a far child is pushed only when the near one is an inner node, so the traversal holds at
  * most Bvh::depth entries (host/bvh/bvh.h); the host passes -DCLPT_BVH_STACK_SIZE=<≥ max(depth, 1)>.
+ *
+ * Hit filter (alpha-tested, stochastically transparent and single-sided materials): an includer that
+ * defines CLPT_HIT_FILTER first declares a type HitFilter and
+ *   bool clpt_hit_filter(const HitFilter* f, const TriangleGeom* tri, uint index, float3 dir,
+ *                        float t, float u, float v)
+ * (kernels/material.cl). intersect_closest / intersect_any then take a `const HitFilter*` last and
+ * ask it about every candidate that passes the triangle test; a rejected candidate neither counts
+ * nor shortens the ray. Without CLPT_HIT_FILTER the code below is the unfiltered traversal.
  */
 #ifndef CLPT_INTERSECT_CL
 #define CLPT_INTERSECT_CL
@@ -27,6 +35,18 @@
 
 #ifndef CLPT_BVH_STACK_SIZE
 #define CLPT_BVH_STACK_SIZE 64
+#endif
+
+#ifdef CLPT_HIT_FILTER
+#define CLPT_FILTER_PARAM , const HitFilter* filter
+#define CLPT_FILTER_ARG , filter
+#define CLPT_LEAF_FILTER_PARAM , const HitFilter* filter, float3 filter_dir
+#define CLPT_LEAF_FILTER_ARG , filter, ray->direction
+#else
+#define CLPT_FILTER_PARAM
+#define CLPT_FILTER_ARG
+#define CLPT_LEAF_FILTER_PARAM
+#define CLPT_LEAF_FILTER_ARG
 #endif
 
 /* Ize 2013: the far slab distance grown by 2·γ(3) = 3 ulp of 1 keeps the rounded box test conservative. */
@@ -180,10 +200,17 @@ bool clpt_box(const RayPre* r, float4 lo, float4 hi, float tbest, float* tnear) 
 
 /* Intersects triangles [first, first + count); true when an any-hit query may stop. */
 bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, uint count, bool any,
-               Hit* hit, bool* found) {
+               Hit* hit, bool* found CLPT_LEAF_FILTER_PARAM) {
   for (uint i = first; i < first + count; ++i) {
     const TriangleGeom tri = tris[i];
+#ifdef CLPT_HIT_FILTER
+    Hit cand = *hit;
+    if (clpt_triangle(r, &tri, hit->t, &cand) &&
+        clpt_hit_filter(filter, &tri, i, filter_dir, cand.t, cand.u, cand.v)) {
+      *hit = cand;
+#else
     if (clpt_triangle(r, &tri, hit->t, hit)) {
+#endif
       hit->triangle = i;
       *found = true;
       if (any) return true;
@@ -197,7 +224,7 @@ bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, u
  * node (see the stack bound above). Popped slots are re-tested against the shortened ray. Nodes are
  * read as four float4 (min + index, max + count per child) so each child costs two 16-byte fetches. */
 bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
-                   Hit* hit, bool any) {
+                   Hit* hit, bool any CLPT_FILTER_PARAM) {
   hit->t = ray->tmax;
   hit->u = 0.0f;
   hit->v = 0.0f;
@@ -222,14 +249,14 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
       const float4 alo = first == 0 ? lo0 : lo1, ahi = first == 0 ? hi0 : hi1;
       const uint acount = as_uint(ahi.w);
       if (acount > 0u) {
-        if (clpt_leaf(tris, &r, as_uint(alo.w), acount, any, hit, &found)) return true;
+        if (clpt_leaf(tris, &r, as_uint(alo.w), acount, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
         if (second >= 0) {
           const float4 blo = second == 0 ? lo0 : lo1, bhi = second == 0 ? hi0 : hi1;
           float tb;
           if (clpt_box(&r, blo, bhi, hit->t, &tb)) { /* again: the near leaf may have shortened the ray */
             const uint bcount = as_uint(bhi.w);
             if (bcount > 0u) {
-              if (clpt_leaf(tris, &r, as_uint(blo.w), bcount, any, hit, &found)) return true;
+              if (clpt_leaf(tris, &r, as_uint(blo.w), bcount, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
             } else {
               next = as_uint(blo.w);
             }
@@ -254,7 +281,7 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
       if (!clpt_box(&r, clo, chi, hit->t, &tc)) continue;
       const uint ccount = as_uint(chi.w);
       if (ccount > 0u) {
-        if (clpt_leaf(tris, &r, as_uint(clo.w), ccount, any, hit, &found)) return true;
+        if (clpt_leaf(tris, &r, as_uint(clo.w), ccount, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
       } else {
         next = as_uint(clo.w);
       }
@@ -264,13 +291,14 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
 }
 
 bool intersect_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
-                       Hit* hit) {
-  return clpt_traverse(nodes, tris, ray, hit, false);
+                       Hit* hit CLPT_FILTER_PARAM) {
+  return clpt_traverse(nodes, tris, ray, hit, false CLPT_FILTER_ARG);
 }
 
-bool intersect_any(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray) {
+bool intersect_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+                   const Ray* ray CLPT_FILTER_PARAM) {
   Hit hit;
-  return clpt_traverse(nodes, tris, ray, &hit, true);
+  return clpt_traverse(nodes, tris, ray, &hit, true CLPT_FILTER_ARG);
 }
 
 #endif /* CLPT_INTERSECT_CL */

@@ -16,6 +16,8 @@ typedef struct LightSample {
   float3 normal;   /* geometric normal of the light at that point (unit, front side) */
   float3 radiance; /* emitted radiance towards the shading point (0 if it sees the back) */
   float pdf_area;  /* pdf of the point per unit area */
+  uint triangle;   /* the emitter and the point's barycentrics (u of v1, v of v2), for textures */
+  float u, v;
 } LightSample;
 
 /* Area pdf of the emitter point, the same expression the sampler uses (for MIS on BSDF hits). */
@@ -60,6 +62,9 @@ bool sample_emissive(__global const EmissiveTriangle* emitters, uint emitter_cou
   out->normal = n;
   out->radiance = emitted_radiance(&m, n, ref_point - p);
   out->pdf_area = emissive_pdf_area(&m, total_power);
+  out->triangle = tri_index;
+  out->u = b1;
+  out->v = 1.0f - b0 - b1;
   return out->pdf_area > 0.0f;
 }
 

@@ -36,6 +36,8 @@ foreach(src IN LISTS CLPT_UNIT_TESTS)
 endforeach()
 
 add_subdirectory(cli)
+add_subdirectory(viewer)
+add_subdirectory(stress)
 if(CLPT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

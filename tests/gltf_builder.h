@@ -1,6 +1,7 @@
-// Builds small glTF 2.0 documents in memory for tests: meshes from positions/normals/indices with
-// one material each, a perspective camera, an optional directional light. The buffer is inlined as
-// a base64 data: URI, so the document is self-contained.
+// Builds small glTF 2.0 documents in memory for tests: meshes from positions/normals/indices (and
+// optionally UVs, COLOR_0, TANGENT) with one material each, materials with textures (images as
+// data: URIs, samplers, KHR_texture_transform), a perspective camera, an optional directional
+// light. The buffer is inlined as a base64 data: URI, so the document is self-contained.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -17,26 +18,49 @@ struct GltfMaterial {
   float emissive[3] = {0, 0, 0};
   float emissive_strength = 1.0f;
   bool double_sided = true;
+  std::string alpha_mode;        // "" = not written (OPAQUE)
+  float alpha_cutoff = -1.0f;    // < 0 = not written (0.5)
+  // Textures: index into GltfBuilder::textures, -1 = none. *_info is extra JSON members of the
+  // textureInfo object, e.g. ",\"texCoord\":1" or a KHR_texture_transform extension.
+  int base_texture = -1, mr_texture = -1, normal_texture = -1, emissive_texture = -1,
+      occlusion_texture = -1;
+  std::string base_info, mr_info, normal_info, emissive_info;
+  float normal_scale = 1.0f;
 };
 
 struct GltfMesh {
   std::vector<float> positions;  // xyz…
   std::vector<float> normals;    // xyz… (may be empty)
+  std::vector<float> uvs, uvs1;  // TEXCOORD_0 / _1: uv… (may be empty)
+  std::vector<float> colors;     // COLOR_0 (may be empty), color_comps floats a vertex
+  int color_comps = 4;
+  std::vector<float> tangents;   // TANGENT xyzw… (may be empty)
   std::vector<uint32_t> indices;
   uint32_t material = 0;
+};
+
+struct GltfTexture {
+  int image = 0;
+  int sampler = -1;
 };
 
 class GltfBuilder {
  public:
   std::vector<GltfMesh> meshes;
   std::vector<GltfMaterial> materials;
+  std::vector<std::string> image_uris;  // data: URIs or file names
+  std::vector<GltfTexture> textures;
+  std::vector<std::string> samplers;    // JSON objects, e.g. {"wrapS":33071}
+  std::vector<std::string> extensions_used;
   bool camera = false;
   float cam_pos[3] = {0, 0, 3}, cam_yfov = 0.7f;  // looks down −Z
+  float cam_rot_x = 0.0f;  // rotation about +X (radians) of the camera node (positive: looks up)
   bool sun = false;
   float sun_rot_x = 0.0f;  // rotation about +X (radians) of the light node; the light travels −Z
   float sun_intensity = 1.0f;
 
   std::string json() const {
+    view_n_ = 0;
     std::vector<uint8_t> buf;
     std::ostringstream acc, views, meshes_js, nodes, scene_nodes;
     int acc_n = 0, node_n = 0;
@@ -67,20 +91,34 @@ class GltfBuilder {
             << ",\"type\":\"VEC3\"}";
         na = acc_n++;
       }
+      auto float_attr = [&](const std::vector<float>& v, int comps) {
+        if (v.empty()) return -1;
+        int view = add_view(v.data(), v.size() * 4, 34962);
+        acc << ",{\"bufferView\":" << view << ",\"componentType\":5126,\"count\":" << v.size() / size_t(comps)
+            << ",\"type\":\"" << (comps == 2 ? "VEC2" : comps == 3 ? "VEC3" : "VEC4") << "\"}";
+        return acc_n++;
+      };
+      const int uva = float_attr(me.uvs, 2), uv1a = float_attr(me.uvs1, 2);
+      const int ca = float_attr(me.colors, me.color_comps), ta = float_attr(me.tangents, 4);
       int iv = add_view(me.indices.data(), me.indices.size() * 4, 34963);
       acc << ",{\"bufferView\":" << iv << ",\"componentType\":5125,\"count\":" << me.indices.size()
           << ",\"type\":\"SCALAR\"}";
       int ia = acc_n++;
       meshes_js << (m ? "," : "") << "{\"primitives\":[{\"attributes\":{\"POSITION\":" << pa;
       if (na >= 0) meshes_js << ",\"NORMAL\":" << na;
+      if (uva >= 0) meshes_js << ",\"TEXCOORD_0\":" << uva;
+      if (uv1a >= 0) meshes_js << ",\"TEXCOORD_1\":" << uv1a;
+      if (ca >= 0) meshes_js << ",\"COLOR_0\":" << ca;
+      if (ta >= 0) meshes_js << ",\"TANGENT\":" << ta;
       meshes_js << "},\"indices\":" << ia << ",\"material\":" << me.material << "}]}";
       nodes << (node_n ? "," : "") << "{\"mesh\":" << m << "}";
       scene_nodes << (node_n ? "," : "") << node_n;
       ++node_n;
     }
     if (camera) {
-      nodes << (node_n ? "," : "") << "{\"camera\":0,\"translation\":[" << cam_pos[0] << "," << cam_pos[1]
-            << "," << cam_pos[2] << "]}";
+      const float cs = std::sin(0.5f * cam_rot_x), cc = std::cos(0.5f * cam_rot_x);
+      nodes << (node_n ? "," : "") << "{\"camera\":0,\"rotation\":[" << cs << ",0,0," << cc
+            << "],\"translation\":[" << cam_pos[0] << "," << cam_pos[1] << "," << cam_pos[2] << "]}";
       scene_nodes << (node_n ? "," : "") << node_n;
       ++node_n;
     }
@@ -94,21 +132,53 @@ class GltfBuilder {
     std::ostringstream mats;
     for (size_t i = 0; i < materials.size(); ++i) {
       const GltfMaterial& g = materials[i];
-      mats << (i ? "," : "") << "{\"doubleSided\":" << (g.double_sided ? "true" : "false")
+      auto tex = [](const char* name, int index, const std::string& info) {
+        return index < 0 ? std::string()
+                         : ",\"" + std::string(name) + "\":{\"index\":" + std::to_string(index) + info + "}";
+      };
+      mats << (i ? "," : "") << "{\"doubleSided\":" << (g.double_sided ? "true" : "false");
+      if (!g.alpha_mode.empty()) mats << ",\"alphaMode\":\"" << g.alpha_mode << "\"";
+      if (g.alpha_cutoff >= 0.0f) mats << ",\"alphaCutoff\":" << g.alpha_cutoff;
+      mats << tex("normalTexture", g.normal_texture,
+                  g.normal_info + ",\"scale\":" + std::to_string(g.normal_scale))
+           << tex("emissiveTexture", g.emissive_texture, g.emissive_info)
+           << tex("occlusionTexture", g.occlusion_texture, "")
            << ",\"pbrMetallicRoughness\":{\"baseColorFactor\":[" << g.base[0] << "," << g.base[1] << ","
            << g.base[2] << "," << g.base[3] << "],\"metallicFactor\":" << g.metallic
-           << ",\"roughnessFactor\":" << g.roughness << "},\"emissiveFactor\":[" << g.emissive[0] << ","
+           << ",\"roughnessFactor\":" << g.roughness << tex("baseColorTexture", g.base_texture, g.base_info)
+           << tex("metallicRoughnessTexture", g.mr_texture, g.mr_info) << "},\"emissiveFactor\":[" << g.emissive[0] << ","
            << g.emissive[1] << "," << g.emissive[2] << "],\"extensions\":{\"KHR_materials_emissive_strength\":"
            << "{\"emissiveStrength\":" << g.emissive_strength << "}}}";
     }
     std::ostringstream js;
     js.precision(9);
+    std::string ext_used;
+    for (const std::string& e : extensions_used) ext_used += ",\"" + e + "\"";
     js << "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_materials_emissive_strength\""
-       << (sun ? ",\"KHR_lights_punctual\"" : "") << "],\"scene\":0,\"scenes\":[{\"nodes\":["
+       << (sun ? ",\"KHR_lights_punctual\"" : "") << ext_used << "],\"scene\":0,\"scenes\":[{\"nodes\":["
        << scene_nodes.str() << "]}],\"nodes\":[" << nodes.str() << "],\"meshes\":[" << meshes_js.str()
        << "],\"materials\":[" << mats.str() << "],\"accessors\":[" << acc.str() << "],\"bufferViews\":["
        << views.str() << "],\"buffers\":[{\"byteLength\":" << buf.size()
        << ",\"uri\":\"data:application/octet-stream;base64," << base64(buf) << "\"}]";
+    if (!image_uris.empty()) {
+      js << ",\"images\":[";
+      for (size_t i = 0; i < image_uris.size(); ++i) js << (i ? "," : "") << "{\"uri\":\"" << image_uris[i] << "\"}";
+      js << "]";
+    }
+    if (!textures.empty()) {
+      js << ",\"textures\":[";
+      for (size_t i = 0; i < textures.size(); ++i) {
+        js << (i ? "," : "") << "{\"source\":" << textures[i].image;
+        if (textures[i].sampler >= 0) js << ",\"sampler\":" << textures[i].sampler;
+        js << "}";
+      }
+      js << "]";
+    }
+    if (!samplers.empty()) {
+      js << ",\"samplers\":[";
+      for (size_t i = 0; i < samplers.size(); ++i) js << (i ? "," : "") << samplers[i];
+      js << "]";
+    }
     if (camera)
       js << ",\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":" << cam_yfov
          << ",\"znear\":0.01}}]";

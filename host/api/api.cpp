@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,6 +36,9 @@ struct clpt_renderer_t {
   std::unique_ptr<clpt::Renderer> renderer;
   std::atomic<bool> cancel{false};
   std::string last_error;
+  clpt::SceneCamera camera;  // as last set (the renderer keeps only the device form)
+  bool has_sun = false;      // the kernel was built with sun code
+  clpt::SceneSun sun;
 };
 
 namespace {
@@ -270,6 +274,9 @@ clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t dev
     auto r = std::make_unique<clpt_renderer_t>();
     r->renderer = std::make_unique<clpt::Renderer>(ctx->devices[index], *ctx->sources, scene->scene,
                                                    scene->packed, cfg);
+    r->camera = scene->scene.camera;
+    r->has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0;
+    r->sun = scene->scene.sun;
     *out = r.release();
   });
 }
@@ -399,6 +406,154 @@ clpt_status clpt_renderer_save(clpt_renderer r, const char* path, const clpt_ima
   return guarded(&r->last_error, [&] {
     CLPT_REQUIRE(path && *path, "output path is empty");
     clpt::save_image(path, resolve(r), settings_or_default(settings));
+  });
+}
+
+}  // extern "C"
+
+// ---- Cameras and interactive changes ----
+namespace {
+
+bool finite3(const float v[3]) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+glm::vec3 vec3_of(const float v[3]) { return glm::vec3(v[0], v[1], v[2]); }
+
+void store3(const glm::vec3& v, float out[3]) {
+  out[0] = v.x;
+  out[1] = v.y;
+  out[2] = v.z;
+}
+
+clpt_camera to_api(const clpt::SceneCamera& c) {
+  clpt_camera out{};
+  store3(c.position, out.position);
+  store3(c.forward, out.forward);
+  store3(c.up, out.up);
+  out.projection = c.projection == clpt::Projection::Orthographic ? CLPT_PROJECTION_ORTHOGRAPHIC
+                                                                 : CLPT_PROJECTION_PERSPECTIVE;
+  out.yfov = c.yfov;
+  out.ymag = c.ymag;
+  return out;
+}
+
+// Validates and converts; throws CLPT_ERROR_INVALID_ARGUMENT naming the bad field.
+clpt::SceneCamera from_api(const clpt_camera& c) {
+  CLPT_REQUIRE(finite3(c.position) && finite3(c.forward) && finite3(c.up),
+               "camera position, forward and up must be finite");
+  const glm::vec3 forward = vec3_of(c.forward);
+  CLPT_REQUIRE(glm::length(forward) > 1e-20f, "camera forward vector is zero");
+  const glm::vec3 f = glm::normalize(forward);
+  const glm::vec3 up = vec3_of(c.up);
+  const glm::vec3 side = glm::cross(f, up);
+  CLPT_REQUIRE(glm::length(side) > 1e-6f * std::max(glm::length(up), 1e-30f),
+               "camera up vector is zero or parallel to forward");
+  clpt::SceneCamera out;
+  out.position = vec3_of(c.position);
+  out.forward = f;
+  out.up = glm::normalize(glm::cross(glm::normalize(side), f));
+  if (c.projection == CLPT_PROJECTION_ORTHOGRAPHIC) {
+    CLPT_REQUIRE(std::isfinite(c.ymag) && c.ymag > 0.0f, "camera ymag must be finite and > 0");
+    out.projection = clpt::Projection::Orthographic;
+    out.ymag = c.ymag;
+  } else {
+    CLPT_REQUIRE(c.projection == CLPT_PROJECTION_PERSPECTIVE, "unknown camera projection");
+    CLPT_REQUIRE(c.yfov > 0.0f && c.yfov < 3.14159265f, "camera yfov must be in (0, pi) radians");
+    out.projection = clpt::Projection::Perspective;
+    out.yfov = c.yfov;
+  }
+  return out;
+}
+
+}  // namespace
+
+extern "C" {
+
+uint32_t clpt_scene_camera_count(clpt_scene scene) {
+  if (!scene) return 0u;
+  return std::max<uint32_t>(1u, static_cast<uint32_t>(scene->scene.cameras.size()));
+}
+
+clpt_status clpt_scene_get_camera(clpt_scene scene, uint32_t index, clpt_camera* camera) {
+  if (!scene || !camera || index >= clpt_scene_camera_count(scene)) return CLPT_ERROR_INVALID_ARGUMENT;
+  const clpt::Scene& s = scene->scene;
+  *camera = to_api(s.cameras.empty() ? s.camera : s.cameras[index]);
+  return CLPT_OK;
+}
+
+clpt_status clpt_renderer_get_camera(clpt_renderer r, clpt_camera* camera) {
+  if (!r || !camera) return CLPT_ERROR_INVALID_ARGUMENT;
+  *camera = to_api(r->camera);
+  return CLPT_OK;
+}
+
+clpt_status clpt_renderer_set_camera(clpt_renderer r, const clpt_camera* camera) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] {
+    CLPT_REQUIRE(camera, "camera is NULL");
+    clpt::SceneCamera c = from_api(*camera);
+    r->renderer->set_camera(c);
+    r->camera = c;
+  });
+}
+
+clpt_status clpt_renderer_get_size(clpt_renderer r, uint32_t* width, uint32_t* height) {
+  if (!r || !width || !height) return CLPT_ERROR_INVALID_ARGUMENT;
+  *width = r->renderer->width();
+  *height = r->renderer->height();
+  return CLPT_OK;
+}
+
+clpt_status clpt_renderer_resize(clpt_renderer r, uint32_t width, uint32_t height) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] { r->renderer->resize(width, height); });
+}
+
+clpt_status clpt_renderer_set_max_depth(clpt_renderer r, uint32_t max_depth) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] {
+    CLPT_REQUIRE(max_depth <= 1024, "max depth " + std::to_string(max_depth) + " is above 1024");
+    r->renderer->set_max_depth(max_depth);
+  });
+}
+
+clpt_status clpt_renderer_set_background(clpt_renderer r, const float rgb[3]) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] {
+    CLPT_REQUIRE(rgb && finite3(rgb) && rgb[0] >= 0 && rgb[1] >= 0 && rgb[2] >= 0,
+                 "background must be three finite values >= 0");
+    r->renderer->set_background(vec3_of(rgb));
+  });
+}
+
+clpt_status clpt_renderer_get_sun(clpt_renderer r, clpt_sun* sun) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] {
+    CLPT_REQUIRE(sun, "sun is NULL");
+    if (!r->has_sun) clpt::fail(CLPT_ERROR_UNSUPPORTED, "the scene has no sun (no directional light)");
+    store3(r->sun.direction, sun->direction);
+    store3(r->sun.irradiance, sun->irradiance);
+  });
+}
+
+clpt_status clpt_renderer_set_sun(clpt_renderer r, const clpt_sun* sun) {
+  if (!r) return CLPT_ERROR_INVALID_ARGUMENT;
+  return guarded(&r->last_error, [&] {
+    CLPT_REQUIRE(sun, "sun is NULL");
+    if (!r->has_sun)
+      clpt::fail(CLPT_ERROR_UNSUPPORTED,
+                 "the scene has no sun (no directional light), so its kernel has no sun code");
+    CLPT_REQUIRE(finite3(sun->direction) && glm::length(vec3_of(sun->direction)) > 1e-20f,
+                 "sun direction must be finite and non-zero");
+    CLPT_REQUIRE(finite3(sun->irradiance) && sun->irradiance[0] >= 0 && sun->irradiance[1] >= 0 &&
+                     sun->irradiance[2] >= 0,
+                 "sun irradiance must be three finite values >= 0");
+    clpt::SceneSun s;
+    s.direction = glm::normalize(vec3_of(sun->direction));
+    s.irradiance = vec3_of(sun->irradiance);
+    r->renderer->set_sun(s.direction, s.irradiance);
+    r->sun = s;
   });
 }
 

@@ -1,4 +1,4 @@
-// clpt — the command-line client of the C API: `clpt render`, `clpt info`.
+// clpt — the command-line client of the C API: `clpt render`, `clpt info`, `clpt view` (host/viewer).
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +11,9 @@
 #include <vector>
 
 #include "clpt/clpt.h"
+#ifdef CLPT_HAVE_VIEWER
+#include "viewer/view_main.h"
+#endif
 
 namespace {
 
@@ -33,6 +36,7 @@ const char* kMainHelp =
     "\n"
     "commands:\n"
     "  render [SCENE]   render a glTF/GLB scene (default: the built-in Cornell box) to an image\n"
+    "  view [SCENE]     interactive preview: a window showing the image converge, fly camera\n"
     "  info             list OpenCL platforms and devices\n"
     "  help             this text\n"
     "\n"
@@ -291,6 +295,14 @@ int main(int argc, char** argv) {
   std::string cmd = argv[1];
   if (cmd == "render") return cmd_render(argc - 2, argv + 2);
   if (cmd == "info") return cmd_info(argc - 2, argv + 2);
+  if (cmd == "view") {
+#ifdef CLPT_HAVE_VIEWER
+    return clpt_view_main(argc - 2, argv + 2);
+#else
+    return error("view: this clpt was built without the viewer (it needs GLFW 3.3, OpenGL and Dear "
+                 "ImGui: apt-get install libglfw3-dev libgl-dev libopengl-dev libimgui-dev, rebuild)");
+#endif
+  }
   if (cmd == "help" || cmd == "-h" || cmd == "--help") {
     std::fputs(kMainHelp, stdout);
     return 0;

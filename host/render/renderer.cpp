@@ -82,8 +82,15 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   nodes_ = upload(ctx, packed.nodes, "BVH nodes");
   tris_ = upload(ctx, packed.triangles, "triangle positions");
   shade_ = upload(ctx, packed.shading, "triangle shading data");
-  vertices_ = upload(ctx, packed.vertices, "vertex normals");
+  normals_ = upload(ctx, packed.normals, "vertex normals");
+  tangents_ = upload(ctx, packed.tangents, "vertex tangents");
+  uv_[0] = upload(ctx, packed.texcoords[0], "texture coordinates (TEXCOORD_0)");
+  uv_[1] = upload(ctx, packed.texcoords[1], "texture coordinates (TEXCOORD_1)");
+  colors_ = upload(ctx, packed.colors, "vertex colours");
   materials_ = upload(ctx, packed.materials, "materials");
+  textures_ = upload(ctx, packed.textures, "textures");
+  texture_levels_ = upload(ctx, packed.texture_levels, "texture mip levels");
+  texels_ = upload(ctx, packed.texels, "texels");
   emitters_ = upload(ctx, packed.emitters, "emissive triangles");
   size_t pixels = static_cast<size_t>(config.width) * config.height;
   film_sum_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, pixels * sizeof(clpt_float4), nullptr, "film sums");
@@ -94,7 +101,9 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   stats_.upload_seconds = seconds_since(t0);
   stats_.bytes_bvh = nodes_.bytes();
   stats_.bytes_geometry = tris_.bytes();
-  stats_.bytes_shading = shade_.bytes() + vertices_.bytes() + materials_.bytes() + emitters_.bytes();
+  stats_.bytes_shading = shade_.bytes() + normals_.bytes() + tangents_.bytes() + uv_[0].bytes() +
+                         uv_[1].bytes() + colors_.bytes() + materials_.bytes() + emitters_.bytes();
+  stats_.bytes_textures = textures_.bytes() + texture_levels_.bytes() + texels_.bytes();
   stats_.bytes_film = film_sum_.bytes() + film_count_.bytes();
 
   // ---- Parameters that stay for the renderer's life ----
@@ -141,8 +150,9 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                                 nullptr, nullptr),
            "clEnqueueWriteBuffer", "writing render parameters");
   set_kernel_args(kernel_, "render", params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(),
-                  vertices_.get(), materials_.get(), emitters_.get(), film_sum_.get(),
-                  film_count_.get());
+                  normals_.get(), tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(),
+                  materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
+                  emitters_.get(), film_sum_.get(), film_count_.get());
   size_t global[2] = {config_.width, rows};
   check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
@@ -183,6 +193,70 @@ void Renderer::read_film(float* sums, uint32_t* counts) const {
     check_cl(clEnqueueReadBuffer(q, film_count_.get(), CL_TRUE, 0, film_count_.bytes(), counts, 0,
                                  nullptr, nullptr),
              "clEnqueueReadBuffer", "reading the film counts");
+  }
+}
+
+}  // namespace clpt
+
+// ---- Interactive changes (clpt view, issue 8) ----
+namespace clpt {
+
+void Renderer::set_camera(const SceneCamera& camera) {
+  params_.camera = make_camera(camera, config_.width, config_.height);
+  reset();
+}
+
+void Renderer::set_max_depth(uint32_t max_depth) {
+  config_.max_depth = max_depth;
+  params_.max_depth = max_depth;
+  reset();
+}
+
+void Renderer::set_background(const glm::vec3& radiance) {
+  config_.background = radiance;
+  params_.background = f4(radiance);
+  reset();
+}
+
+void Renderer::set_sun(const glm::vec3& direction, const glm::vec3& irradiance) {
+  params_.sun_direction = f4(glm::normalize(direction));
+  params_.sun_radiance = f4(irradiance);
+  reset();
+}
+
+void Renderer::resize(uint32_t width, uint32_t height) {
+  if (width == 0 || height == 0 || width > 32768 || height > 32768) {
+    fail(CLPT_ERROR_INVALID_ARGUMENT, "film size " + std::to_string(width) + "x" +
+                                          std::to_string(height) + " is outside 1…32768 pixels per side");
+  }
+  // The new film is allocated and cleared before the old one goes, so a failure keeps the old.
+  cl_context ctx = queue_->context();
+  const size_t pixels = static_cast<size_t>(width) * height;
+  DeviceBuffer sum(ctx, CL_MEM_READ_WRITE, pixels * sizeof(clpt_float4), nullptr, "film sums");
+  DeviceBuffer count(ctx, CL_MEM_READ_WRITE, pixels * sizeof(uint32_t), nullptr, "film counts");
+  const float zero4[4] = {0, 0, 0, 0};
+  const uint32_t zero = 0;
+  check_cl(clEnqueueFillBuffer(queue_->queue(), sum.get(), zero4, sizeof(zero4), 0, sum.bytes(), 0,
+                               nullptr, nullptr),
+           "clEnqueueFillBuffer", "clearing the resized film sums");
+  check_cl(clEnqueueFillBuffer(queue_->queue(), count.get(), &zero, sizeof(zero), 0, count.bytes(),
+                               0, nullptr, nullptr),
+           "clEnqueueFillBuffer", "clearing the resized film counts");
+  check_cl(clFinish(queue_->queue()), "clFinish", "allocating the resized film");
+  const size_t old_pixels = static_cast<size_t>(config_.width) * config_.height;
+  film_sum_ = std::move(sum);
+  film_count_ = std::move(count);
+  config_.width = width;
+  config_.height = height;
+  params_.width = width;
+  params_.height = height;
+  params_.camera.aspect = static_cast<float>(width) / static_cast<float>(height);
+  stats_.bytes_film = film_sum_.bytes() + film_count_.bytes();
+  samples_ = 0;
+  if (config_.samples_per_launch == 0) {
+    // Keep launches near their target duration: time per sample scales with the pixel count.
+    double scaled = double(spp_per_launch_) * double(old_pixels) / double(pixels);
+    spp_per_launch_ = static_cast<uint32_t>(std::clamp(scaled, 1.0, 65536.0));
   }
 }
 

@@ -29,6 +29,7 @@ struct RendererStats {
   double upload_seconds = 0.0;
   double render_seconds = 0.0;
   uint64_t bytes_bvh = 0, bytes_geometry = 0, bytes_shading = 0, bytes_film = 0;
+  uint64_t bytes_textures = 0;  // texels (all mip levels) and texture descriptors; not in shading
   std::string build_options;
 };
 
@@ -64,11 +65,24 @@ class Renderer {
   cl_program program_ = nullptr;
   cl_kernel kernel_ = nullptr;
   RenderParams params_{};
-  DeviceBuffer params_buf_, nodes_, tris_, shade_, vertices_, materials_, emitters_;
+  DeviceBuffer params_buf_, nodes_, tris_, shade_, normals_, tangents_, uv_[2], colors_, materials_;
+  DeviceBuffer textures_, texture_levels_, texels_, emitters_;
   DeviceBuffer film_sum_, film_count_;
   uint32_t samples_ = 0;
   uint32_t spp_per_launch_ = 1;
   RendererStats stats_;
+
+  // ---- Interactive changes (clpt view, issue 8) ----
+  // Each changes launch parameters (or reallocates the film) and clears the film; none rebuilds
+  // the kernel. Arguments are validated by the caller (host/api), except the film size.
+ public:
+  void set_camera(const SceneCamera& camera);
+  void set_max_depth(uint32_t max_depth);
+  void set_background(const glm::vec3& radiance);
+  void set_sun(const glm::vec3& direction, const glm::vec3& irradiance);  // kernel must have the sun
+  // New film of width × height (1…32768 a side). On failure (e.g. out of device memory) the old
+  // film, its size and its samples are kept.
+  void resize(uint32_t width, uint32_t height);
 };
 
 // The device camera for a scene camera and film size.

@@ -264,6 +264,36 @@ std::vector<glm::vec3> read_vec3(const Context& ctx, int accessor, const char* s
   return out;
 }
 
+std::vector<float> read_floats(const Context& ctx, int accessor, const char* semantic,
+                               uint32_t allowed_types, uint32_t allowed, const std::string& what,
+                               int* components) {
+  const tinygltf::Accessor& a = get_accessor(ctx, accessor, what);
+  int comps = 0;
+  switch (a.type) {
+    case TINYGLTF_TYPE_SCALAR: comps = 1; break;
+    case TINYGLTF_TYPE_VEC2: comps = 2; break;
+    case TINYGLTF_TYPE_VEC3: comps = 3; break;
+    case TINYGLTF_TYPE_VEC4: comps = 4; break;
+    default: comps = 0;
+  }
+  if (comps == 0 || (allowed_types & (1u << comps)) == 0) {
+    std::string expected;
+    for (int c = 1; c <= 4; ++c)
+      if (allowed_types & (1u << c))
+        expected += (expected.empty() ? "" : " or ") +
+                    (c == 1 ? std::string("SCALAR") : "VEC" + std::to_string(c));
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+            type_name(a.type) + " is not a valid type for " + semantic + " (" + expected +
+                " expected)");
+  }
+  if ((component_bit(a.componentType, a.normalized) & allowed) == 0)
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+            "component type " + std::to_string(a.componentType) +
+                (a.normalized ? " (normalized)" : "") + " not supported for " + semantic);
+  *components = comps;
+  return read_accessor<float>(ctx, a, comps, what);
+}
+
 std::vector<uint32_t> read_indices(const Context& ctx, int accessor, const std::string& what) {
   const tinygltf::Accessor& a = get_accessor(ctx, accessor, what);
   if (a.type != TINYGLTF_TYPE_SCALAR)

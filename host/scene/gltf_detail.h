@@ -17,7 +17,8 @@ namespace clpt::gltf_detail {
 // What every reader needs to name the failing field: the model and the file's name.
 struct Context {
   const tinygltf::Model& model;
-  const std::string& file;  // Scene::name, the prefix of every message
+  const std::string& file;      // Scene::name, the prefix of every message
+  const std::string& base_dir;  // folder of external buffers and images ("" = none)
 };
 
 // Message "<file>: <what>: <problem>" thrown as clpt::Error.
@@ -45,6 +46,15 @@ enum ComponentMask : uint32_t {
 constexpr uint32_t kPositionComponents =
     kFloat | kInt8Norm | kInt8 | kUint8Norm | kUint8 | kInt16Norm | kInt16 | kUint16Norm | kUint16;
 constexpr uint32_t kNormalComponents = kFloat | kInt8Norm | kInt16Norm;
+constexpr uint32_t kTangentComponents = kFloat | kInt8Norm | kInt16Norm;
+// TEXCOORD_n: float or normalized unsigned byte/short (core glTF); KHR_mesh_quantization adds the
+// signed normalized and the plain integer types.
+constexpr uint32_t kTexcoordComponents =
+    kFloat | kUint8Norm | kUint16Norm | kInt8Norm | kInt8 | kUint8 | kInt16Norm | kInt16 | kUint16;
+constexpr uint32_t kColorComponents = kFloat | kUint8Norm | kUint16Norm;
+
+// Accessor types as a bit mask for read_floats: bit n = n components (SCALAR = 1, VEC2 … VEC4).
+constexpr uint32_t kVec2 = 1u << 2, kVec3 = 1u << 3, kVec4 = 1u << 4;
 
 // The largest accessor clpt reads (elements). Larger counts are rejected before anything is
 // allocated, so a forged count cannot make the loader allocate terabytes.
@@ -58,6 +68,12 @@ constexpr size_t kMaxAccessorCount = size_t(1) << 31;
 std::vector<glm::vec3> read_vec3(const Context& ctx, int accessor, const char* semantic,
                                  uint32_t allowed, const std::string& what);
 
+// Reads a SCALAR/VECn attribute accessor as floats (normalized integers mapped per the spec), with
+// sparse substitution: count × *components values. `allowed_types` is a kVec* mask.
+std::vector<float> read_floats(const Context& ctx, int accessor, const char* semantic,
+                               uint32_t allowed_types, uint32_t allowed, const std::string& what,
+                               int* components);
+
 // Reads a SCALAR index accessor of unsigned byte/short/int components.
 std::vector<uint32_t> read_indices(const Context& ctx, int accessor, const std::string& what);
 
@@ -67,7 +83,8 @@ size_t accessor_count(const Context& ctx, int accessor, const std::string& what)
 // ---- Materials, cameras, lights (gltf_properties.cpp) ----
 
 // All materials of the file in file order, validated (factor ranges, finite values).
-std::vector<SceneMaterial> convert_materials(const Context& ctx);
+// Texture references are validated against the file's textures; warnings go to `warnings`.
+std::vector<SceneMaterial> convert_materials(const Context& ctx, std::vector<std::string>& warnings);
 
 // The glTF default material (spec §3.9.2 defaults, single-sided), used by primitives without one.
 SceneMaterial default_material();
@@ -80,6 +97,42 @@ int node_light(const Context& ctx, int node);
 
 // Sun from directional light `light` on node `node` with world transform `world`.
 SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& world);
+
+// ---- Textures and images (gltf_textures.cpp) ----
+
+// Scene::textures from the file's textures and samplers (sources and samplers validated).
+std::vector<SceneTexture> convert_textures(const Context& ctx);
+
+// A material's textureInfo (index, texCoord, KHR_texture_transform); `field` names it in messages,
+// e.g. "pbrMetallicRoughness.baseColorTexture". Warnings (unsupported texCoord) go to `warnings`.
+SceneTextureRef convert_texture_ref(const Context& ctx, const std::string& material_what,
+                                    const std::string& field, int index, int texcoord,
+                                    const tinygltf::ExtensionMap& extensions,
+                                    std::vector<std::string>& warnings);
+
+// Decodes (in parallel) every image that a rendered texture slot of `scene.materials` uses into
+// scene.images; the others stay undecoded (width 0). Errors name the image and its JSON path.
+void decode_used_images(const Context& ctx, Scene& scene);
+
+// The tinygltf image callback clpt installs: keeps the encoded bytes (decoded later, above).
+bool keep_encoded_image(tinygltf::Image* image, const int index, std::string* err, std::string* warn,
+                        int req_width, int req_height, const unsigned char* bytes, int size,
+                        void* user);
+
+// ---- Tangents (tangents.cpp) ----
+
+// Per-vertex tangents (xyz unit, w = ±1) of an indexed triangle mesh from its UVs, MikkTSpace
+// style: per-triangle dP/du and the image-up direction −dP/dv, angle-weighted per vertex,
+// Gram-Schmidt against the vertex normal, handedness from the bitangent. Vertices shared by
+// triangles of opposite handedness (mirrored UV seams) are split: the new vertices are appended
+// (their source vertex in *split_from) and `triangles` is remapped. `normals` may be empty (face
+// normals are used). Vertices without usable UV derivatives get any tangent perpendicular to the
+// normal. Returns the tangents of all (old + new) vertices.
+std::vector<glm::vec4> generate_tangents(const std::vector<glm::vec3>& positions,
+                                         const std::vector<glm::vec3>& normals,
+                                         const std::vector<glm::vec2>& uvs,
+                                         std::vector<glm::uvec3>& triangles,
+                                         std::vector<uint32_t>* split_from);
 
 // ---- Geometry (gltf_geometry.cpp) ----
 

@@ -28,6 +28,9 @@ struct LocalPrimitive {
   bool surface = false;               // false: skipped (points, lines, no POSITION)
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;     // empty when the file has no NORMAL
+  std::vector<glm::vec2> texcoords[2];  // empty unless the scene samples that UV set and the file has it
+  std::vector<glm::vec4> colors;      // COLOR_0 (RGBA in [0, 1]) or empty
+  std::vector<glm::vec4> tangents;    // file TANGENT or generated; only for normal-mapped materials
   std::vector<glm::uvec3> triangles;  // indices into positions, all in range
   uint32_t material = 0;              // index into Scene::materials
 };
@@ -42,6 +45,38 @@ void check_finite(const Context& ctx, const std::vector<glm::vec3>& v, const std
     if (!finite3(glm::dvec3(v[i])))
       fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
               "element " + std::to_string(i) + " is NaN or infinite");
+}
+
+// The same for flat float data of `comps` components per element.
+void check_finite(const Context& ctx, const std::vector<float>& v, int comps, const std::string& what) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "element " + std::to_string(i / size_t(comps)) + " is NaN or infinite");
+}
+
+// Any unit vector perpendicular to unit n (Duff et al. 2017).
+glm::dvec3 perpendicular(const glm::dvec3& n) {
+  const double sign = n.z >= 0.0 ? 1.0 : -1.0;
+  const double a = -1.0 / (sign + n.z);
+  return {1.0 + sign * n.x * n.x * a, sign * n.x * n.y * a, -sign * n.x};
+}
+
+// A local tangent (xyz, w) moved to world space by m3 and made perpendicular to the world normal
+// n (unit); a mirroring transform flips the bitangent sign (cross(N', T') = −M·cross(N, T)).
+glm::vec4 world_tangent(const glm::dmat3& m3, double det, const glm::vec4& t, const glm::dvec3& n) {
+  glm::dvec3 wt = m3 * glm::dvec3(t);
+  wt -= n * glm::dot(n, wt);
+  const double len = glm::length(wt);
+  wt = len > 1e-12 && std::isfinite(len) ? wt / len : perpendicular(n);
+  return glm::vec4(glm::vec3(wt), det < 0.0 ? -t.w : t.w);
+}
+
+bool uses_uv_set(const SceneMaterial& m, uint32_t set) {
+  for (const SceneTextureRef* r : {&m.base_color_texture, &m.metallic_roughness_texture,
+                                   &m.normal_texture, &m.emissive_texture})
+    if (r->valid() && r->texcoord == set) return true;
+  return false;
 }
 
 // Triangles of a strip or fan as the spec orders them (§3.7.2.1), so both keep the winding of
@@ -70,29 +105,15 @@ class Builder {
  public:
   Builder(const Context& ctx, Scene& scene) : ctx_(ctx), scene_(scene) {}
 
-  // Textures are not sampled yet: materials render with their factors alone, which can look very
-  // different (an emissive texture's factor is often 1 — the whole surface glows). Say so.
-  void warn_unapplied_textures() {
-    size_t with_textures = 0;
-    std::string first;
-    for (const tinygltf::Material& m : ctx_.model.materials) {
-      const auto& pbr = m.pbrMetallicRoughness;
-      if (pbr.baseColorTexture.index >= 0 || pbr.metallicRoughnessTexture.index >= 0 ||
-          m.emissiveTexture.index >= 0 || m.normalTexture.index >= 0 || m.occlusionTexture.index >= 0) {
-        if (with_textures++ == 0) first = m.name.empty() ? "unnamed" : "'" + m.name + "'";
-      }
-    }
-    if (with_textures > 0)
-      scene_.warnings.push_back(std::to_string(with_textures) + " material(s) (first: " + first +
-                                ") use textures, which this version does not apply: rendered "
-                                "with their factors only (an emissive texture's factor alone makes "
-                                "the whole surface glow)");
-  }
-
   void build() {
-    scene_.materials = convert_materials(ctx_);
+    scene_.materials = convert_materials(ctx_, scene_.warnings);
     file_materials_ = uint32_t(scene_.materials.size());
-    warn_unapplied_textures();
+    scene_.textures = convert_textures(ctx_);
+    for (const SceneMaterial& m : scene_.materials) {
+      for (uint32_t k = 0; k < 2; ++k) need_uv_[k] = need_uv_[k] || uses_uv_set(m, k);
+      if (m.occlusion_texture.valid()) ++occlusion_materials_;
+    }
+    decode_used_images(ctx_, scene_);
     mesh_cache_.resize(ctx_.model.meshes.size());
 
     const std::vector<Instance> instances = traverse(scene_roots());
@@ -205,8 +226,9 @@ class Builder {
     size_t punctual = 0, extra_suns = 0;
     for (const Instance& inst : instances) {
       const tinygltf::Node& n = ctx_.model.nodes[size_t(inst.node)];
-      if (n.camera >= 0 && !scene_.has_camera) {
-        scene_.camera = convert_camera(ctx_, n.camera, inst.node, inst.world);
+      if (n.camera >= 0) {
+        scene_.cameras.push_back(convert_camera(ctx_, n.camera, inst.node, inst.world));
+        if (!scene_.has_camera) scene_.camera = scene_.cameras.back();
         scene_.has_camera = true;
       }
       const int light = node_light(ctx_, inst.node);
@@ -286,6 +308,44 @@ class Builder {
                     std::to_string(vertex_count));
     }
 
+    // ---- UVs, colours (read before the indices: their counts are checked the same way) ----
+    auto check_count = [&](size_t count, const std::string& what) {
+      if (count != vertex_count)
+        fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, what,
+                "count " + std::to_string(count) + " differs from POSITION's " +
+                    std::to_string(vertex_count));
+    };
+    for (uint32_t k = 0; k < 2; ++k) {
+      if (!need_uv_[k]) continue;
+      const char* semantic = k == 0 ? "TEXCOORD_0" : "TEXCOORD_1";
+      const auto uv = prim.attributes.find(semantic);
+      if (uv == prim.attributes.end()) continue;
+      const std::string what = use(semantic, uv->second);
+      int comps = 0;
+      const std::vector<float> flat =
+          read_floats(ctx_, uv->second, semantic, kVec2, kTexcoordComponents, what, &comps);
+      check_finite(ctx_, flat, comps, what);
+      check_count(flat.size() / 2, what);
+      lp.texcoords[k].resize(vertex_count);
+      for (size_t i = 0; i < vertex_count; ++i) lp.texcoords[k][i] = {flat[2 * i], flat[2 * i + 1]};
+    }
+    const auto col = prim.attributes.find("COLOR_0");
+    if (col != prim.attributes.end()) {
+      const std::string what = use("COLOR_0", col->second);
+      int comps = 0;
+      const std::vector<float> flat =
+          read_floats(ctx_, col->second, "COLOR_0", kVec3 | kVec4, kColorComponents, what, &comps);
+      check_finite(ctx_, flat, comps, what);
+      check_count(flat.size() / size_t(comps), what);
+      lp.colors.resize(vertex_count);
+      for (size_t i = 0; i < vertex_count; ++i) {
+        glm::vec4 c(1.0f);
+        for (int j = 0; j < comps; ++j) c[j] = flat[i * size_t(comps) + size_t(j)];
+        // Colours are factors in [0, 1]; float data a little outside is clamped, not rejected.
+        lp.colors[i] = glm::clamp(c, glm::vec4(0.0f), glm::vec4(1.0f));
+      }
+    }
+
     std::vector<uint32_t> indices;
     if (prim.indices >= 0) {
       const std::string what = use("indices", prim.indices);
@@ -313,6 +373,48 @@ class Builder {
       lp.material = uint32_t(prim.material);
     } else {
       lp.material = default_material_index();
+    }
+    const SceneMaterial& mat = scene_.materials[lp.material];
+    for (uint32_t k = 0; k < 2; ++k)
+      if (uses_uv_set(mat, k) && lp.texcoords[k].empty()) {
+        if (missing_uv_++ == 0)
+          first_missing_uv_ = where + " (TEXCOORD_" + std::to_string(k) + ")";
+        lp.texcoords[k].assign(vertex_count, glm::vec2(0.0f));
+      }
+
+    // ---- Tangents: for normal maps only; from the file, else generated from the UVs ----
+    if (mat.normal_texture.valid()) {
+      const auto tan = prim.attributes.find("TANGENT");
+      if (tan != prim.attributes.end()) {
+        const std::string what = use("TANGENT", tan->second);
+        int comps = 0;
+        const std::vector<float> flat =
+            read_floats(ctx_, tan->second, "TANGENT", kVec4, kTangentComponents, what, &comps);
+        check_finite(ctx_, flat, comps, what);
+        check_count(flat.size() / 4, what);
+        lp.tangents.resize(vertex_count);
+        for (size_t i = 0; i < vertex_count; ++i) {
+          glm::dvec3 t(flat[4 * i], flat[4 * i + 1], flat[4 * i + 2]);
+          const double len = glm::length(t);
+          // A zero tangent gets any direction; the kernel orthogonalises against the normal.
+          t = len > 0.0 ? t / len : glm::dvec3(1.0, 0.0, 0.0);
+          lp.tangents[i] = glm::vec4(glm::vec3(t), flat[4 * i + 3] < 0.0f ? -1.0f : 1.0f);
+        }
+      } else {
+        std::vector<uint32_t> split_from;
+        lp.tangents = generate_tangents(lp.positions, lp.normals,
+                                        lp.texcoords[mat.normal_texture.texcoord], lp.triangles,
+                                        &split_from);
+        // Split vertices (mirrored UV seams) copy every other attribute of their source.
+        for (uint32_t src : split_from) {
+          lp.positions.push_back(lp.positions[src]);
+          if (!lp.normals.empty()) lp.normals.push_back(lp.normals[src]);
+          for (auto& uv : lp.texcoords)
+            if (!uv.empty()) uv.push_back(uv[src]);
+          if (!lp.colors.empty()) lp.colors.push_back(lp.colors[src]);
+        }
+        scene_.generated_tangents += lp.tangents.size();
+      }
     }
     lp.surface = true;
     return lp;
@@ -342,6 +444,10 @@ class Builder {
       for (const LocalPrimitive& lp : mesh(n.mesh)) {
         triangles += lp.triangles.size();
         vertices += lp.normals.empty() ? 3 * lp.triangles.size() : lp.positions.size();
+        if (!lp.surface) continue;
+        for (int k = 0; k < 2; ++k) has_uv_[k] = has_uv_[k] || !lp.texcoords[k].empty();
+        has_colors_ = has_colors_ || !lp.colors.empty();
+        has_tangents_ = has_tangents_ || !lp.tangents.empty();
       }
     }
     if (triangles > kMaxTriangles)
@@ -352,6 +458,10 @@ class Builder {
               std::to_string(vertices) + " vertices exceed clpt's limit of 2^32 - 1");
     scene_.positions.reserve(size_t(vertices));
     scene_.normals.reserve(size_t(vertices));
+    for (int k = 0; k < 2; ++k)
+      if (has_uv_[k]) scene_.texcoords[k].reserve(size_t(vertices));
+    if (has_colors_) scene_.colors.reserve(size_t(vertices));
+    if (has_tangents_) scene_.tangents.reserve(size_t(vertices));
     scene_.triangles.reserve(size_t(triangles));
     scene_.triangle_materials.reserve(size_t(triangles));
 
@@ -409,6 +519,7 @@ class Builder {
         for (int k = 0; k < 3; ++k) {
           scene_.positions.push_back(world_[t[k]]);
           scene_.normals.push_back(n);
+          append_attributes(lp, t[k], m3, det, glm::dvec3(n));
         }
         scene_.triangles.emplace_back(base, base + 1, base + 2);
         scene_.triangle_materials.push_back(lp.material);
@@ -431,6 +542,7 @@ class Builder {
       }
     }
     std::vector<glm::dvec3> replacement(zero_normals ? lp.normals.size() : 0, glm::dvec3(0.0));
+    const bool attributes = has_uv_[0] || has_uv_[1] || has_colors_ || has_tangents_;
     for (glm::uvec3 t : lp.triangles) {
       if (flip) std::swap(t.y, t.z);
       glm::dvec3 cr;
@@ -452,6 +564,25 @@ class Builder {
       const double len = glm::length(replacement[i]);
       n = len > 0.0 ? glm::vec3(replacement[i] / len) : glm::vec3(0.0f, 0.0f, 1.0f);
     }
+    // Attributes after the normals are final: tangents are made perpendicular to them.
+    if (attributes)
+      for (size_t i = 0; i < lp.positions.size(); ++i)
+        append_attributes(lp, uint32_t(i), m3, det, glm::dvec3(scene_.normals[base + i]));
+  }
+
+  // Appends vertex v of lp's UVs, colour and tangent (world space, perpendicular to the world
+  // normal n) to the scene arrays the scene has, defaults where lp lacks one.
+  void append_attributes(const LocalPrimitive& lp, uint32_t v, const glm::dmat3& m3, double det,
+                         const glm::dvec3& n) {
+    for (int k = 0; k < 2; ++k)
+      if (has_uv_[k])
+        scene_.texcoords[k].push_back(lp.texcoords[k].empty() ? glm::vec2(0.0f) : lp.texcoords[k][v]);
+    if (has_colors_) scene_.colors.push_back(lp.colors.empty() ? glm::vec4(1.0f) : lp.colors[v]);
+    if (has_tangents_) {
+      scene_.tangents.push_back(lp.tangents.empty()
+                                    ? glm::vec4(glm::vec3(perpendicular(n)), 1.0f)
+                                    : world_tangent(m3, det, lp.tangents[v], n));
+    }
   }
 
   // ---- Summary ----
@@ -466,6 +597,14 @@ class Builder {
     if (has_skins_)
       scene_.warnings.push_back("skins ignored: skinned meshes are rendered in their bind pose");
     if (scene_.triangles.empty()) scene_.warnings.push_back("the scene has no triangles");
+    if (missing_uv_ > 0)
+      scene_.warnings.push_back(std::to_string(missing_uv_) +
+                                " textured primitive(s) lack the UV set their material samples "
+                                "(UV (0, 0) used), first: " + first_missing_uv_);
+    if (occlusion_materials_ > 0)
+      scene_.warnings.push_back(std::to_string(occlusion_materials_) +
+                                " material(s) have an occlusionTexture: not applied (the path "
+                                "tracer computes occlusion itself)");
 
     if (!scene_.positions.empty()) {
       glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
@@ -489,6 +628,12 @@ class Builder {
   std::string first_skipped_;
   bool has_morph_targets_ = false;
   bool has_skins_ = false;
+  bool need_uv_[2] = {false, false};   // some material samples UV set k
+  bool has_uv_[2] = {false, false};    // some emitted primitive has UV set k (scene arrays exist)
+  bool has_colors_ = false, has_tangents_ = false;
+  size_t missing_uv_ = 0;
+  std::string first_missing_uv_;
+  size_t occlusion_materials_ = 0;
 };
 
 }  // namespace

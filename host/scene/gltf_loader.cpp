@@ -36,15 +36,8 @@ constexpr const char* kSupportedExtensions[] = {
     "KHR_materials_emissive_strength",
     "KHR_lights_punctual",
     "KHR_mesh_quantization",
+    "KHR_texture_transform",
 };
-
-// Textures are not used yet: accept every image without decoding it, so loading a textured model
-// does not spend its time in JPEG/PNG decoders. (Side effect until textures land: a missing
-// external image only shows up as a tinygltf warning.)
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-                const unsigned char*, int, void*) {
-  return true;
-}
 
 // tinygltf's messages are newline-separated sentences; a clpt message is one line.
 std::vector<std::string> lines_of(const std::string& text) {
@@ -77,7 +70,9 @@ tinygltf::Model parse(const void* data, size_t size, const std::string& base_dir
   const bool binary = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
 
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(skip_image, nullptr);
+  // Images are only collected here (encoded); the ones a material renders with are decoded after
+  // parsing (gltf_textures.cpp), so unused images cost no decoding and errors name the image.
+  loader.SetImageLoader(gltf_detail::keep_encoded_image, nullptr);
   tinygltf::Model model;
   std::string err, warn;
   bool ok = false;
@@ -127,7 +122,7 @@ Scene load_gltf_memory(const void* data, size_t size, const std::string& base_di
     scene.name = name;
     const tinygltf::Model model = parse(data, size, base_dir, name, scene.warnings);
     check_required_extensions(model, name);
-    const gltf_detail::Context ctx{model, scene.name};
+    const gltf_detail::Context ctx{model, scene.name, base_dir};
     gltf_detail::build_scene(ctx, scene);
     return scene;
   } catch (const std::bad_alloc&) {

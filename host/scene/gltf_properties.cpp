@@ -48,7 +48,7 @@ SceneMaterial default_material() {
   return m;  // SceneMaterial's initialisers are the glTF defaults
 }
 
-std::vector<SceneMaterial> convert_materials(const Context& ctx) {
+std::vector<SceneMaterial> convert_materials(const Context& ctx, std::vector<std::string>& warnings) {
   std::vector<SceneMaterial> out;
   out.reserve(ctx.model.materials.size());
   for (size_t i = 0; i < ctx.model.materials.size(); ++i) {
@@ -94,6 +94,40 @@ std::vector<SceneMaterial> convert_materials(const Context& ctx) {
     }
     m.emission = glm::vec3(emissive * strength);
     m.double_sided = src.doubleSided;
+
+    if (src.alphaMode.empty() || src.alphaMode == "OPAQUE") {
+      m.alpha_mode = AlphaMode::Opaque;
+    } else if (src.alphaMode == "MASK") {
+      m.alpha_mode = AlphaMode::Mask;
+    } else if (src.alphaMode == "BLEND") {
+      m.alpha_mode = AlphaMode::Blend;
+    } else {
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "alphaMode '" + src.alphaMode + "' is not OPAQUE, MASK or BLEND");
+    }
+    check_non_negative(ctx, what, "alphaCutoff", src.alphaCutoff);
+    m.alpha_cutoff = float(src.alphaCutoff);
+
+    // Texture references (KHR_texture_transform included).
+    auto ref = [&](const char* field, int index, int texcoord, const tinygltf::ExtensionMap& exts) {
+      return convert_texture_ref(ctx, what, field, index, texcoord, exts, warnings);
+    };
+    m.base_color_texture = ref("pbrMetallicRoughness.baseColorTexture", pbr.baseColorTexture.index,
+                               pbr.baseColorTexture.texCoord, pbr.baseColorTexture.extensions);
+    m.metallic_roughness_texture =
+        ref("pbrMetallicRoughness.metallicRoughnessTexture", pbr.metallicRoughnessTexture.index,
+            pbr.metallicRoughnessTexture.texCoord, pbr.metallicRoughnessTexture.extensions);
+    m.normal_texture = ref("normalTexture", src.normalTexture.index, src.normalTexture.texCoord,
+                           src.normalTexture.extensions);
+    if (!std::isfinite(src.normalTexture.scale))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "normalTexture.scale is not finite");
+    m.normal_scale = float(src.normalTexture.scale);
+    m.emissive_texture = ref("emissiveTexture", src.emissiveTexture.index,
+                             src.emissiveTexture.texCoord, src.emissiveTexture.extensions);
+    m.occlusion_texture = ref("occlusionTexture", src.occlusionTexture.index,
+                              src.occlusionTexture.texCoord, src.occlusionTexture.extensions);
+    check_unit(ctx, what, "occlusionTexture.strength", src.occlusionTexture.strength);
+    m.occlusion_strength = float(src.occlusionTexture.strength);
     out.push_back(std::move(m));
   }
   return out;

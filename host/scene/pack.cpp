@@ -1,10 +1,15 @@
 #include "scene/pack.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
+#include <thread>
 
 #include "core/error.h"
+#include "scene/mipmap.h"
 
 namespace clpt {
 namespace {
@@ -13,7 +18,80 @@ float luminance(const glm::vec3& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0
 
 clpt_float4 f4(const glm::vec3& v, float w = 0.0f) { return clpt_float4{v.x, v.y, v.z, w}; }
 
+// ---- Octahedral unit vectors (Cigolle et al. 2014, "A Survey of Efficient Representations for
+// Independent Unit Vectors"): project onto the octahedron |x| + |y| + |z| = 1, fold the lower half
+// over, quantise x and y. The rounding that decodes closest to the input is kept (of the four
+// floor/ceil combinations), which halves the worst error of plain rounding. ----
+
+glm::vec2 oct_project(const glm::vec3& n) {
+  const float l1 = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
+  glm::vec2 p = l1 > 0.0f ? glm::vec2(n.x, n.y) / l1 : glm::vec2(0.0f);
+  if (n.z < 0.0f) {
+    const glm::vec2 s(p.x >= 0.0f ? 1.0f : -1.0f, p.y >= 0.0f ? 1.0f : -1.0f);
+    p = (1.0f - glm::vec2(std::fabs(p.y), std::fabs(p.x))) * s;
+  }
+  return p;
+}
+
+glm::vec3 oct_unfold(float x, float y) {
+  glm::vec3 v(x, y, 1.0f - std::fabs(x) - std::fabs(y));
+  const float t = std::max(-v.z, 0.0f);
+  v.x += v.x >= 0.0f ? -t : t;
+  v.y += v.y >= 0.0f ? -t : t;
+  return glm::normalize(v);
+}
+
+// Best (qx, qy) with |q| ≤ max per axis for unit n. The candidates are compared by distance in
+// double precision: a float dot product near 1 cannot tell them apart.
+void oct_quantize(const glm::vec3& n, int max_x, int max_y, int* qx, int* qy) {
+  const glm::vec2 p = oct_project(n);
+  const float fx = std::floor(p.x * float(max_x)), fy = std::floor(p.y * float(max_y));
+  double best = 1e30;
+  for (int dx = 0; dx < 2; ++dx)
+    for (int dy = 0; dy < 2; ++dy) {
+      const int x = std::clamp(int(fx) + dx, -max_x, max_x), y = std::clamp(int(fy) + dy, -max_y, max_y);
+      const glm::dvec3 d = glm::dvec3(oct_unfold(float(x) / float(max_x), float(y) / float(max_y))) - glm::dvec3(n);
+      const double e = glm::dot(d, d);
+      if (e < best) best = e, *qx = x, *qy = y;
+    }
+}
+
+uint32_t pack_unorm16(float a, float b) {
+  auto q = [](float v) { return uint32_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 65535.0f)); };
+  return q(a) | q(b) << 16;
+}
+
 }  // namespace
+
+uint32_t encode_normal_oct(const glm::vec3& n) {
+  int x = 0, y = 0;
+  oct_quantize(n, 32767, 32767, &x, &y);
+  return (uint32_t(x) & 0xffffu) | (uint32_t(y) & 0xffffu) << 16;
+}
+
+glm::vec3 decode_normal_oct(uint32_t v) {
+  const float x = float(int16_t(v & 0xffffu)) / 32767.0f, y = float(int16_t(v >> 16)) / 32767.0f;
+  return oct_unfold(std::max(x, -1.0f), std::max(y, -1.0f));
+}
+
+uint32_t encode_tangent_oct(const glm::vec4& t) {
+  int x = 0, y = 0;
+  oct_quantize(glm::vec3(t), 32767, 16383, &x, &y);
+  return (uint32_t(x) & 0xffffu) | (uint32_t(y) & 0x7fffu) << 16 | (t.w < 0.0f ? 0x80000000u : 0u);
+}
+
+glm::vec4 decode_tangent_oct(uint32_t v) {
+  const float x = float(int16_t(v & 0xffffu)) / 32767.0f;
+  const float y = float(int32_t(v << 1) >> 17) / 16383.0f;
+  return glm::vec4(oct_unfold(std::max(x, -1.0f), std::max(y, -1.0f)), (v >> 31) ? -1.0f : 1.0f);
+}
+
+PackOptions default_pack_options() {
+  PackOptions o;
+  const char* v = std::getenv("CLPT_ALL_FEATURES");
+  o.all_features = v && *v && std::strcmp(v, "0") != 0;
+  return o;
+}
 
 void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveTriangle>* entries) {
   const size_t n = weights.size();
@@ -46,14 +124,144 @@ void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveT
 }
 
 std::string feature_defines(uint32_t features) {
+  static const struct {
+    uint32_t bit;
+    const char* define;
+  } kDefines[] = {
+      {CLPT_FEATURE_EMISSIVE_TRIANGLES, "CLPT_HAS_EMISSIVE"},
+      {CLPT_FEATURE_SUN, "CLPT_HAS_SUN"},
+      {CLPT_FEATURE_VERTEX_NORMALS, "CLPT_HAS_VERTEX_NORMALS"},
+      {CLPT_FEATURE_TEXTURES, "CLPT_HAS_TEXTURES"},
+      {CLPT_FEATURE_NORMAL_MAPS, "CLPT_HAS_NORMAL_MAPS"},
+      {CLPT_FEATURE_VERTEX_COLORS, "CLPT_HAS_VERTEX_COLORS"},
+      {CLPT_FEATURE_ALPHA_MASK, "CLPT_HAS_ALPHA_MASK"},
+      {CLPT_FEATURE_ALPHA_BLEND, "CLPT_HAS_ALPHA_BLEND"},
+      {CLPT_FEATURE_SINGLE_SIDED, "CLPT_HAS_SINGLE_SIDED"},
+      {CLPT_FEATURE_TEXCOORD_1, "CLPT_HAS_TEXCOORD_1"},
+  };
   std::string d;
-  if (features & CLPT_FEATURE_EMISSIVE_TRIANGLES) d += " -DCLPT_HAS_EMISSIVE";
-  if (features & CLPT_FEATURE_SUN) d += " -DCLPT_HAS_SUN";
-  if (features & CLPT_FEATURE_VERTEX_NORMALS) d += " -DCLPT_HAS_VERTEX_NORMALS";
+  for (const auto& f : kDefines)
+    if (features & f.bit) d += std::string(" -D") + f.define;
   return d.empty() ? d : d.substr(1);
 }
 
-PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings) {
+namespace {
+
+// ---- Textures: the textures that used materials sample, their images' mip chains ----
+
+struct TexturePacking {
+  std::vector<uint32_t> device_index;  // scene texture → device texture (UINT32_MAX: unused)
+};
+
+uint32_t wrap_bits(Wrap w) {
+  return w == Wrap::ClampToEdge ? CLPT_WRAP_CLAMP : w == Wrap::MirroredRepeat ? CLPT_WRAP_MIRROR : CLPT_WRAP_REPEAT;
+}
+
+TexturePacking pack_textures(const Scene& scene, const std::vector<char>& used_materials,
+                             const PackOptions& options, PackedScene* out) {
+  TexturePacking tp;
+  tp.device_index.assign(scene.textures.size(), UINT32_MAX);
+  // Roles per image: colour (sRGB) and/or data (linear).
+  std::vector<uint8_t> roles(scene.images.size(), 0);  // bit 0 colour, bit 1 data
+  std::vector<uint32_t> used_textures;
+  auto use = [&](const SceneTextureRef& r, bool colour) {
+    if (!r.valid()) return;
+    const SceneTexture& t = scene.textures[size_t(r.texture)];
+    if (t.image >= scene.images.size() || scene.images[t.image].width == 0)
+      fail(CLPT_ERROR_INTERNAL, scene.name + ": texture " + std::to_string(r.texture) + " was not decoded");
+    roles[t.image] |= colour ? 1 : 2;
+    if (tp.device_index[size_t(r.texture)] == UINT32_MAX) {
+      tp.device_index[size_t(r.texture)] = uint32_t(used_textures.size());
+      used_textures.push_back(uint32_t(r.texture));
+    }
+  };
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    if (!used_materials[i]) continue;
+    const SceneMaterial& m = scene.materials[i];
+    use(m.base_color_texture, true);
+    use(m.metallic_roughness_texture, false);
+    use(m.normal_texture, false);
+    use(m.emissive_texture, true);
+  }
+  // Mip chains of the used images, built in parallel, then concatenated in image order.
+  std::vector<uint32_t> images;
+  for (size_t i = 0; i < roles.size(); ++i)
+    if (roles[i]) images.push_back(uint32_t(i));
+  std::vector<std::vector<uint32_t>> texels(images.size());
+  std::vector<std::vector<TextureLevel>> levels(images.size());
+  {
+    std::vector<std::thread> pool;
+    const size_t threads = std::min<size_t>(images.size(), std::max(1u, std::min(8u, std::thread::hardware_concurrency())));
+    std::vector<std::string> errors(threads);
+    for (size_t w = 0; w < threads; ++w)
+      pool.emplace_back([&, w] {
+        try {
+          for (size_t k = w; k < images.size(); k += threads) {
+            const SceneImage& img = scene.images[images[k]];
+            append_mip_chain(img, roles[images[k]] == 1, options.max_mip_levels, &texels[k], &levels[k]);
+          }
+        } catch (const std::bad_alloc&) {
+          errors[w] = "out of memory building mip levels";
+        }
+      });
+    for (std::thread& t : pool) t.join();
+    for (const std::string& e : errors)
+      if (!e.empty()) fail(CLPT_ERROR_OUT_OF_MEMORY, scene.name + ": " + e);
+  }
+  std::vector<uint32_t> first_level(scene.images.size(), 0), level_count(scene.images.size(), 0);
+  uint64_t total = 0;
+  for (const auto& t : texels) total += t.size();
+  if (total > std::numeric_limits<uint32_t>::max())
+    fail(CLPT_ERROR_INVALID_SCENE, scene.name + ": textures need " + std::to_string(total * 4) +
+                                       " bytes, more than the device layout indexes (16 GiB)");
+  out->texels.reserve(size_t(total));
+  for (size_t k = 0; k < images.size(); ++k) {
+    const uint32_t base = uint32_t(out->texels.size());
+    first_level[images[k]] = uint32_t(out->texture_levels.size());
+    level_count[images[k]] = uint32_t(levels[k].size());
+    for (TextureLevel l : levels[k]) {
+      l.offset += base;
+      out->texture_levels.push_back(l);
+    }
+    out->texels.insert(out->texels.end(), texels[k].begin(), texels[k].end());
+    std::vector<uint32_t>().swap(texels[k]);
+  }
+  for (uint32_t t : used_textures) {
+    const SceneTexture& st = scene.textures[t];
+    const SceneImage& img = scene.images[st.image];
+    Texture d{};
+    d.first_level = first_level[st.image];
+    d.level_count = level_count[st.image];
+    d.flags = (img.bits == 16 ? CLPT_TEXTURE_RGBA16 : 0u) | wrap_bits(st.wrap_s) << CLPT_TEXTURE_WRAP_S_SHIFT |
+              wrap_bits(st.wrap_t) << CLPT_TEXTURE_WRAP_T_SHIFT |
+              (st.mag_filter == Filter::Nearest ? CLPT_TEXTURE_MAG_NEAREST : 0u) |
+              (st.min_filter == Filter::Nearest ? CLPT_TEXTURE_MIN_NEAREST : 0u) |
+              (st.mip_filter == MipFilter::None      ? CLPT_MIP_NONE
+               : st.mip_filter == MipFilter::Nearest ? CLPT_MIP_NEAREST
+                                                     : CLPT_MIP_LINEAR)
+                  << CLPT_TEXTURE_MIP_SHIFT;
+    d.lod_bias = 0.5f * std::log2(float(img.width) * float(img.height));
+    out->textures.push_back(d);
+  }
+  return tp;
+}
+
+TextureRef texture_ref(const SceneTextureRef& r, const TexturePacking& tp) {
+  TextureRef d{};
+  d.texture = CLPT_INVALID_INDEX;
+  d.m00 = 1.0f, d.m11 = 1.0f;
+  if (!r.valid()) return d;
+  const glm::vec3 a = r.row0(), b = r.row1();
+  d.m00 = a.x, d.m01 = a.y, d.m02 = a.z;
+  d.m10 = b.x, d.m11 = b.y, d.m12 = b.z;
+  d.texture = tp.device_index[size_t(r.texture)];
+  d.texcoord = r.texcoord;
+  return d;
+}
+
+}  // namespace
+
+PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, const PackOptions& options) {
   const size_t tri_count = scene.triangles.size();
   if (tri_count >= static_cast<size_t>(std::numeric_limits<int32_t>::max()) ||
       scene.positions.size() >= static_cast<size_t>(std::numeric_limits<int32_t>::max())) {
@@ -77,17 +285,47 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings) {
   out.bvh_depth = bvh.depth;
   out.bvh_sah_cost = bvh.sah_cost;
 
-  // ---- Materials ----
+  // ---- Textures and materials ----
+  std::vector<char> used_materials(scene.materials.size(), 0);
+  for (uint32_t m : scene.triangle_materials) used_materials[m] = 1;
+  const TexturePacking tp = pack_textures(scene, used_materials, options, &out);
   out.materials.reserve(scene.materials.size());
-  for (const SceneMaterial& m : scene.materials) {
+  bool textured = false, normal_mapped = false, second_uv = false;
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    const SceneMaterial& m = scene.materials[i];
     Material d{};
     d.base_color = clpt_float4{m.base_color.x, m.base_color.y, m.base_color.z, m.base_color.w};
-    d.emission = f4(m.emission, luminance(m.emission));
+    // The sampling weight of an emitter: its factor's luminance, times the mean of its emissive
+    // texture (so a mostly black emission map is not sampled as if it glowed everywhere).
+    float weight = luminance(m.emission);
+    if (m.emissive_texture.valid() && weight > 0.0f)
+      weight = float(weight * mean_srgb_luminance(scene.images[scene.textures[size_t(m.emissive_texture.texture)].image]));
+    d.emission = f4(m.emission, weight);
     d.metallic = m.metallic;
     d.roughness = m.roughness;
+    d.alpha_cutoff = m.alpha_cutoff;
+    d.normal_scale = m.normal_scale;
     d.flags = (m.double_sided ? CLPT_MATERIAL_DOUBLE_SIDED : 0u) |
-              (d.emission.w > 0.0f ? CLPT_MATERIAL_EMISSIVE : 0u);
+              (d.emission.w > 0.0f ? CLPT_MATERIAL_EMISSIVE : 0u) |
+              (m.alpha_mode == AlphaMode::Mask ? CLPT_MATERIAL_ALPHA_MASK : 0u) |
+              (m.alpha_mode == AlphaMode::Blend ? CLPT_MATERIAL_ALPHA_BLEND : 0u);
+    d.base_color_texture = texture_ref(m.base_color_texture, tp);
+    d.metallic_roughness_texture = texture_ref(m.metallic_roughness_texture, tp);
+    d.normal_texture = texture_ref(m.normal_texture, tp);
+    d.emissive_texture = texture_ref(m.emissive_texture, tp);
+    if (!scene.tangents.size()) d.normal_texture.texture = CLPT_INVALID_INDEX;  // no tangents, no map
     out.materials.push_back(d);
+    if (!used_materials[i]) continue;
+    for (const TextureRef* r : {&d.base_color_texture, &d.metallic_roughness_texture,
+                                &d.normal_texture, &d.emissive_texture})
+      if (r->texture != CLPT_INVALID_INDEX) {
+        textured = true;
+        second_uv = second_uv || r->texcoord == 1;
+      }
+    normal_mapped = normal_mapped || d.normal_texture.texture != CLPT_INVALID_INDEX;
+    if (m.alpha_mode == AlphaMode::Mask) out.features |= CLPT_FEATURE_ALPHA_MASK;
+    if (m.alpha_mode == AlphaMode::Blend) out.features |= CLPT_FEATURE_ALPHA_BLEND;
+    if (!m.double_sided) out.features |= CLPT_FEATURE_SINGLE_SIDED;
   }
 
   // ---- Triangles in leaf order, emitters ----
@@ -122,12 +360,42 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings) {
     out.features |= CLPT_FEATURE_EMISSIVE_TRIANGLES;
   }
 
-  // ---- Vertices ----
-  if (!scene.normals.empty()) {
-    out.vertices.resize(scene.normals.size());
-    for (size_t i = 0; i < scene.normals.size(); ++i) out.vertices[i].normal = f4(scene.normals[i]);
+  // ---- Per-vertex arrays: only those the kernel will read ----
+  const size_t nv = scene.positions.size();
+  const bool all = options.all_features;
+  if (!scene.normals.empty() || all) {
+    out.normals.resize(nv);
+    for (size_t i = 0; i < nv; ++i)
+      out.normals[i] = encode_normal_oct(scene.normals.empty() ? glm::vec3(0, 0, 1) : scene.normals[i]);
     out.features |= CLPT_FEATURE_VERTEX_NORMALS;
   }
+  // The texture code always reads set 0 (zeros where no texture samples it); set 1 only with
+  // CLPT_FEATURE_TEXCOORD_1. The loader provides every set a used material samples.
+  for (int k = 0; k < 2; ++k) {
+    const bool needed = k == 0 ? textured : second_uv;
+    if (!(needed || all)) continue;
+    out.texcoords[k].assign(2 * nv, 0.0f);
+    if (!scene.texcoords[k].empty())
+      std::memcpy(out.texcoords[k].data(), scene.texcoords[k].data(), 2 * nv * sizeof(float));
+  }
+  if (textured) out.features |= CLPT_FEATURE_TEXTURES;
+  if (second_uv) out.features |= CLPT_FEATURE_TEXCOORD_1;
+  if ((normal_mapped && !scene.tangents.empty()) || all) {
+    out.tangents.resize(nv);
+    for (size_t i = 0; i < nv; ++i)
+      out.tangents[i] = encode_tangent_oct(scene.tangents.empty() ? glm::vec4(1, 0, 0, 1) : scene.tangents[i]);
+    if (normal_mapped) out.features |= CLPT_FEATURE_NORMAL_MAPS;
+  }
+  if (!scene.colors.empty() || all) {
+    out.colors.resize(2 * nv);
+    for (size_t i = 0; i < nv; ++i) {
+      const glm::vec4 c = scene.colors.empty() ? glm::vec4(1.0f) : scene.colors[i];
+      out.colors[2 * i] = pack_unorm16(c.x, c.y);
+      out.colors[2 * i + 1] = pack_unorm16(c.z, c.w);
+    }
+    out.features |= CLPT_FEATURE_VERTEX_COLORS;
+  }
+  if (all) out.features = CLPT_FEATURE_ALL;
 
   if (scene.has_sun && luminance(scene.sun.irradiance) > 0.0f) out.features |= CLPT_FEATURE_SUN;
   return out;

@@ -15,8 +15,15 @@ struct PackedScene {
   std::vector<BvhNode> nodes;
   std::vector<TriangleGeom> triangles;      // leaf order
   std::vector<TriangleShade> shading;       // leaf order
-  std::vector<Vertex> vertices;             // empty when the scene has no vertex normals
+  // Per-vertex arrays (layout.h describes the encodings); each empty when the scene lacks it.
+  std::vector<uint32_t> normals;            // octahedral, 1 uint a vertex
+  std::vector<uint32_t> tangents;           // octahedral + sign, 1 uint a vertex (normal maps)
+  std::vector<float> texcoords[2];          // 2 floats a vertex (TEXCOORD_0 / _1, textures)
+  std::vector<uint32_t> colors;             // RGBA unorm16, 2 uints a vertex (COLOR_0)
   std::vector<Material> materials;
+  std::vector<Texture> textures;            // the textures used materials sample
+  std::vector<TextureLevel> texture_levels;
+  std::vector<uint32_t> texels;             // every level of every image, see Texture
   std::vector<EmissiveTriangle> emitters;   // alias table over emissive triangles
   float emissive_total_power = 0.0f;        // Σ luminance(emission) × area
   uint32_t features = 0;                    // CLPT_FEATURE_* bits
@@ -25,14 +32,36 @@ struct PackedScene {
   double bvh_sah_cost = 0.0;
 };
 
+struct PackOptions {
+  // Every feature bit on and every per-vertex array present (defaults where the scene has none):
+  // the "all features" kernel that specialisation is measured against (clpt_bench). The
+  // environment variable CLPT_ALL_FEATURES=1 turns it on for scenes loaded through the C API.
+  bool all_features = false;
+  // Mip levels stored per image (1 = level 0 only). The kernel chooses among them by ray cones.
+  uint32_t max_mip_levels = 32;
+};
+
+// PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).
+PackOptions default_pack_options();
+
 // Builds the BVH and packs. Throws CLPT_ERROR_INVALID_SCENE for sizes the layout cannot index.
-PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings = {});
+PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings = {},
+                       const PackOptions& options = default_pack_options());
+
+// Octahedral encodings of layout.h (exposed for tests): a unit vector in 2 × 16-bit snorm, and a
+// tangent (unit xyz, sign w) in 16 + 15 bits plus the sign bit.
+uint32_t encode_normal_oct(const glm::vec3& n);
+glm::vec3 decode_normal_oct(uint32_t v);
+uint32_t encode_tangent_oct(const glm::vec4& t);
+glm::vec4 decode_tangent_oct(uint32_t v);
 
 // Walker/Vose alias table for weights (≥ 0, not all 0): fills threshold/alias/pmf of `entries`
 // (whose `triangle` fields the caller sets). Exposed for tests.
 void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveTriangle>* entries);
 
-// The -D options for the scene's features, e.g. "-DCLPT_HAS_SUN -DCLPT_HAS_EMISSIVE".
+// The -D options for the scene's features, e.g. "-DCLPT_HAS_SUN -DCLPT_HAS_EMISSIVE". Textures,
+// normal maps, vertex colours, alpha MASK / BLEND, single-sided materials and the second UV set
+// each have their own (CLPT_HAS_TEXTURES, …, see layout.h's CLPT_FEATURE_* bits).
 std::string feature_defines(uint32_t features);
 
 }  // namespace clpt

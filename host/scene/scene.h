@@ -10,6 +10,45 @@
 
 namespace clpt {
 
+// A decoded image: RGBA texels as the file stores them (8 or 16 bits per channel, not yet sRGB- or
+// otherwise decoded), top row first. Grey and grey+alpha images are expanded to RGBA.
+struct SceneImage {
+  std::string name;             // "images[2] 'albedo.png'" (for messages)
+  uint32_t width = 0, height = 0;
+  uint32_t bits = 8;            // 8 or 16
+  std::vector<uint8_t> texels8;    // width × height × 4 when bits == 8
+  std::vector<uint16_t> texels16;  // width × height × 4 when bits == 16
+};
+
+enum class Wrap { Repeat, ClampToEdge, MirroredRepeat };
+enum class Filter { Nearest, Linear };
+enum class MipFilter { None, Nearest, Linear };  // minFilter without / with a mipmap mode
+
+// A glTF texture: an image and a sampler. Defaults are what clpt does when the file gives no
+// sampler or no filter: REPEAT, bilinear magnification, trilinear minification.
+struct SceneTexture {
+  uint32_t image = 0;           // index into Scene::images
+  Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
+  Filter mag_filter = Filter::Linear;
+  Filter min_filter = Filter::Linear;     // within a mip level
+  MipFilter mip_filter = MipFilter::Linear;
+};
+
+// A material's reference to a texture (glTF textureInfo) with KHR_texture_transform.
+struct SceneTextureRef {
+  int32_t texture = -1;         // index into Scene::textures, -1 = none
+  uint32_t texcoord = 0;        // UV set (after the extension's texCoord override)
+  glm::vec2 offset{0.0f};       // KHR_texture_transform
+  float rotation = 0.0f;        // radians
+  glm::vec2 scale{1.0f};
+  bool valid() const { return texture >= 0; }
+  // Rows of the 2×3 matrix T·R·S the extension defines: uv' = M · (u, v, 1).
+  glm::vec3 row0() const;
+  glm::vec3 row1() const;
+};
+
+enum class AlphaMode { Opaque, Mask, Blend };
+
 struct SceneMaterial {
   std::string name;
   glm::vec4 base_color{1.0f};   // linear RGBA baseColorFactor
@@ -17,6 +56,17 @@ struct SceneMaterial {
   float metallic = 1.0f;        // glTF defaults: metallic 1, roughness 1
   float roughness = 1.0f;
   bool double_sided = false;
+  AlphaMode alpha_mode = AlphaMode::Opaque;
+  float alpha_cutoff = 0.5f;    // MASK only
+  SceneTextureRef base_color_texture;         // sRGB; alpha in A
+  SceneTextureRef metallic_roughness_texture; // linear; B = metallic, G = roughness
+  SceneTextureRef normal_texture;             // linear, tangent space
+  float normal_scale = 1.0f;
+  SceneTextureRef emissive_texture;           // sRGB
+  // Parsed and validated but not applied (path tracing computes occlusion itself) and not
+  // decoded unless another slot uses the same image.
+  SceneTextureRef occlusion_texture;
+  float occlusion_strength = 1.0f;
 };
 
 enum class Projection { Perspective, Orthographic };
@@ -41,11 +91,23 @@ struct Scene {
   // Vertices, world space. Triangles index them. normals is empty or has one entry per position.
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;         // unit; flat normals generated for meshes without NORMAL
+  // Further per-vertex attributes: each empty, or one entry per position. Loaded only when used:
+  // texcoords[k] when some material of the scene samples a texture with UV set k, tangents when
+  // some material has a normal map, colors when some primitive has COLOR_0. Vertices of primitives
+  // that lack one get (0, 0) / an arbitrary unit tangent / white.
+  std::vector<glm::vec2> texcoords[2];    // TEXCOORD_0, TEXCOORD_1
+  std::vector<glm::vec4> tangents;        // world space: xyz unit, w = ±1 bitangent sign
+  std::vector<glm::vec4> colors;          // COLOR_0, linear RGBA in [0, 1]
   std::vector<glm::uvec3> triangles;      // vertex indices
   std::vector<uint32_t> triangle_materials;  // one per triangle, index into materials
   std::vector<SceneMaterial> materials;   // never empty when there are triangles (default material)
+  std::vector<SceneTexture> textures;     // all textures of the file (file order)
+  std::vector<SceneImage> images;         // file order; only images a rendered slot uses are decoded
+                                          // (the others have width 0)
+  uint64_t generated_tangents = 0;        // vertices whose tangent was generated from UVs
   bool has_camera = false;                // camera came from the file
   SceneCamera camera;                     // else a default camera framing the bounds
+  std::vector<SceneCamera> cameras;       // every camera node, pre-order; cameras[0] == camera
   bool has_sun = false;
   SceneSun sun;
   uint64_t degenerate_triangles = 0;      // zero-area triangles dropped while loading

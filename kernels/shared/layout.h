@@ -46,12 +46,37 @@ typedef float clpt_float;
 /* Material flags (Material.flags). */
 #define CLPT_MATERIAL_DOUBLE_SIDED 0x1u
 #define CLPT_MATERIAL_EMISSIVE 0x2u
+#define CLPT_MATERIAL_ALPHA_MASK 0x4u  /* alphaMode MASK: visible where alpha >= alpha_cutoff */
+#define CLPT_MATERIAL_ALPHA_BLEND 0x8u /* alphaMode BLEND: a hit is kept with probability alpha */
 
 /* Feature bits (SceneFeatures): each turns into a -D CLPT_HAS_… option for the kernel build, so a scene
- * that needs nothing of a feature gets a kernel without that code. */
+ * that needs nothing of a feature gets a kernel without that code (host/scene/pack.cpp,
+ * feature_defines). */
 #define CLPT_FEATURE_EMISSIVE_TRIANGLES 0x1u
 #define CLPT_FEATURE_SUN 0x2u
 #define CLPT_FEATURE_VERTEX_NORMALS 0x4u
+#define CLPT_FEATURE_TEXTURES 0x8u       /* some material samples a texture (TEXCOORD_0 present) */
+#define CLPT_FEATURE_NORMAL_MAPS 0x10u   /* some material has a normalTexture (tangents present) */
+#define CLPT_FEATURE_VERTEX_COLORS 0x20u /* COLOR_0 present */
+#define CLPT_FEATURE_ALPHA_MASK 0x40u    /* some material is alphaMode MASK */
+#define CLPT_FEATURE_ALPHA_BLEND 0x80u   /* some material is alphaMode BLEND */
+#define CLPT_FEATURE_SINGLE_SIDED 0x100u /* some material is single-sided (back faces invisible) */
+#define CLPT_FEATURE_TEXCOORD_1 0x200u   /* some texture reads TEXCOORD_1 */
+#define CLPT_FEATURE_ALL 0x3ffu
+
+/* Texture.flags: texel format, wrap mode per axis, filters (glTF sampler). */
+#define CLPT_TEXTURE_RGBA16 0x1u            /* 2 uints a texel (R|G<<16, B|A<<16); else RGBA8 in 1 uint */
+#define CLPT_TEXTURE_WRAP_S_SHIFT 1u        /* 2 bits: CLPT_WRAP_* for u */
+#define CLPT_TEXTURE_WRAP_T_SHIFT 3u        /* 2 bits: CLPT_WRAP_* for v */
+#define CLPT_TEXTURE_MAG_NEAREST 0x20u      /* magFilter NEAREST (else LINEAR) */
+#define CLPT_TEXTURE_MIN_NEAREST 0x40u      /* minFilter takes the nearest texel of a level (else bilinear) */
+#define CLPT_TEXTURE_MIP_SHIFT 7u           /* 2 bits: CLPT_MIP_* between levels */
+#define CLPT_WRAP_REPEAT 0u
+#define CLPT_WRAP_CLAMP 1u
+#define CLPT_WRAP_MIRROR 2u
+#define CLPT_MIP_NONE 0u    /* minFilter NEAREST / LINEAR: level 0 only */
+#define CLPT_MIP_NEAREST 1u /* *_MIPMAP_NEAREST: the nearest level */
+#define CLPT_MIP_LINEAR 2u  /* *_MIPMAP_LINEAR (and no minFilter given): blend of two levels */
 
 /* Camera projections (Camera.projection). */
 #define CLPT_CAMERA_PERSPECTIVE 0u
@@ -90,31 +115,87 @@ CLPT_CHECK_OFFSET(TriangleGeom, v2, 32);
 
 /* Triangle shading data, in the same (leaf) order: indices into the vertex arrays and the material. */
 typedef struct TriangleShade {
-  clpt_uint i0, i1, i2; /* 12 bytes: vertex indices into the normal/uv arrays */
+  clpt_uint i0, i1, i2; /* 12 bytes: vertex indices into the per-vertex arrays (below) */
   clpt_uint material;   /* 4 bytes: index into the material array */
 } TriangleShade;        /* total: 16 bytes */
 CLPT_CHECK_SIZE(TriangleShade, 16);
 CLPT_CHECK_OFFSET(TriangleShade, material, 12);
 
-/* Per-vertex shading attributes (world space). Normal w is unused. */
-typedef struct Vertex {
-  clpt_float4 normal; /* 16 bytes: unit shading normal (xyz) */
-} Vertex;             /* total: 16 bytes */
-CLPT_CHECK_SIZE(Vertex, 16);
+/* Per-vertex shading attributes are separate arrays indexed by TriangleShade.i0..i2, each present
+ * only when the scene needs it (an absent one is a 16-byte placeholder the kernel never reads):
+ *   normals   uint    world-space unit normal, octahedral (x: low 16 bits, y: high 16, snorm)
+ *   tangents  uint    world-space unit tangent, octahedral (x: bits 0-15 snorm16, y: bits 16-30
+ *                     snorm15), bit 31 set when the bitangent sign w is −1   (normal maps only)
+ *   uv0, uv1  float2  TEXCOORD_0 / TEXCOORD_1                               (textures only)
+ *   colors    uint2   COLOR_0 linear RGBA, unorm16 (R | G << 16, B | A << 16) (COLOR_0 only)
+ * 4 bytes a normal instead of 16 keeps textured scenes inside the memory budget (DESIGN.md). */
 
-/* glTF metallic-roughness material (factors; textures come later). */
+/* One glTF texture reference of a material (textureInfo): which texture, which UV set, and the
+ * KHR_texture_transform matrix applied to the UV (identity without the extension):
+ *   u' = m00·u + m01·v + m02,  v' = m10·u + m11·v + m12. */
+typedef struct TextureRef {
+  clpt_float m00, m01, m02; /* 12 bytes: first row of the UV transform */
+  clpt_uint texture;        /* 4 bytes: index into the Texture array, CLPT_INVALID_INDEX = none */
+  clpt_float m10, m11, m12; /* 12 bytes: second row */
+  clpt_uint texcoord;       /* 4 bytes: UV set, 0 or 1 */
+} TextureRef;               /* total: 32 bytes */
+CLPT_CHECK_SIZE(TextureRef, 32);
+CLPT_CHECK_OFFSET(TextureRef, texture, 12);
+CLPT_CHECK_OFFSET(TextureRef, m10, 16);
+CLPT_CHECK_OFFSET(TextureRef, texcoord, 28);
+
+/* glTF metallic-roughness material: factors and texture references. The kernel multiplies each
+ * factor by its texture (baseColor and emissive decoded from sRGB, the others linear). */
 typedef struct Material {
   clpt_float4 base_color; /* 16 bytes: linear RGBA baseColorFactor */
-  clpt_float4 emission;   /* 16 bytes: emissiveFactor × emissive_strength (rgb), w: luminance */
+  clpt_float4 emission;   /* 16 bytes: emissiveFactor × emissive_strength (rgb); w: the luminance
+                             that weights this emitter's sampling (× mean emissive texture) */
   clpt_float metallic;    /* 4 bytes */
   clpt_float roughness;   /* 4 bytes: perceptual; alpha = roughness² */
   clpt_uint flags;        /* 4 bytes: CLPT_MATERIAL_* */
-  clpt_uint pad0;         /* 4 bytes */
-} Material;               /* total: 48 bytes */
-CLPT_CHECK_SIZE(Material, 48);
+  clpt_float alpha_cutoff;/* 4 bytes: alphaMode MASK threshold (glTF default 0.5) */
+  clpt_float normal_scale;/* 4 bytes: normalTexture.scale */
+  clpt_uint pad0, pad1, pad2;      /* 12 bytes */
+  TextureRef base_color_texture;   /* 32 bytes: sRGB */
+  TextureRef metallic_roughness_texture; /* 32 bytes: linear; B = metallic, G = roughness */
+  TextureRef normal_texture;       /* 32 bytes: linear, tangent space */
+  TextureRef emissive_texture;     /* 32 bytes: sRGB */
+} Material;               /* total: 192 bytes */
+CLPT_CHECK_SIZE(Material, 192);
 CLPT_CHECK_OFFSET(Material, emission, 16);
 CLPT_CHECK_OFFSET(Material, metallic, 32);
 CLPT_CHECK_OFFSET(Material, flags, 40);
+CLPT_CHECK_OFFSET(Material, alpha_cutoff, 44);
+CLPT_CHECK_OFFSET(Material, normal_scale, 48);
+CLPT_CHECK_OFFSET(Material, base_color_texture, 64);
+CLPT_CHECK_OFFSET(Material, metallic_roughness_texture, 96);
+CLPT_CHECK_OFFSET(Material, normal_texture, 128);
+CLPT_CHECK_OFFSET(Material, emissive_texture, 160);
+
+/* A glTF texture on the device: an image's mip chain (levels [first_level, first_level +
+ * level_count) of the TextureLevel array, level 0 the full image) and its sampler. Texels are the
+ * file's 8- or 16-bit values, undecoded: the kernel decodes sRGB or linear by the role of the
+ * reference, so one image can serve both. */
+typedef struct Texture {
+  clpt_uint first_level; /* 4 bytes: index into the TextureLevel array */
+  clpt_uint level_count; /* 4 bytes: ≥ 1 */
+  clpt_uint flags;       /* 4 bytes: CLPT_TEXTURE_* (format, wrap, filters) */
+  clpt_float lod_bias;   /* 4 bytes: 0.5·log2(width·height) of level 0, for the ray-cone LOD */
+} Texture;               /* total: 16 bytes */
+CLPT_CHECK_SIZE(Texture, 16);
+CLPT_CHECK_OFFSET(Texture, flags, 8);
+CLPT_CHECK_OFFSET(Texture, lod_bias, 12);
+
+/* One mip level: row-major texels, top row (v = 0) first, starting at uint `offset` of the texel
+ * buffer. */
+typedef struct TextureLevel {
+  clpt_uint offset;        /* 4 bytes: first uint of the level in the texel buffer */
+  clpt_uint width, height; /* 8 bytes */
+  clpt_uint pad0;          /* 4 bytes */
+} TextureLevel;            /* total: 16 bytes */
+CLPT_CHECK_SIZE(TextureLevel, 16);
+CLPT_CHECK_OFFSET(TextureLevel, width, 4);
+CLPT_CHECK_OFFSET(TextureLevel, height, 8);
 
 /* One entry of the emissive-triangle alias table (Walker/Vose), power-weighted. Selecting entry i
  * (uniform) then keeping it with probability `threshold` or taking `alias` gives pmf(i) ∝ power. */

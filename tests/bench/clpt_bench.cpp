@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "../gltf_builder.h"
+#include "../png_util.h"
 #include "clpt/clpt.h"
 #include "film/film.h"
 
@@ -98,6 +100,73 @@ double samples_per_second(clpt_renderer r, uint32_t w, uint32_t h, double second
 }
 
 void section(const char* title) { std::printf("\n## %s\n\n", title); }
+
+// ---- Texture filtering: a checkerboard plane seen at grazing angles ----
+// An emissive checker (256² texels, 8-texel checks, 0 / 1 after sRGB decoding) on a 40 × 40 plane
+// with 10 UV periods, camera 1 above it looking down 0.2 rad; max depth 0 shows the emission
+// alone, so the only error left is that of the pixel integral of the texture. minFilter LINEAR
+// (no mipmap mode) turns mip mapping off; no minFilter is trilinear.
+std::string checker_plane(bool mips) {
+  const int n = 256, check = 8;
+  std::vector<uint8_t> px(size_t(n) * n * 3);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      for (int c = 0; c < 3; ++c) px[(size_t(y) * n + x) * 3 + c] = ((x / check + y / check) % 2) ? 255 : 0;
+  clpt_test::GltfBuilder b;
+  b.image_uris.push_back(clpt_test::data_uri("image/png", clpt_test::encode_png8(n, n, 3, px)));
+  b.samplers.push_back(mips ? "{}" : "{\"minFilter\":9729}");
+  b.textures.push_back({0, 0});
+  clpt_test::GltfMaterial m;
+  m.base[0] = m.base[1] = m.base[2] = 0.0f;
+  m.emissive[0] = m.emissive[1] = m.emissive[2] = 1.0f;
+  m.emissive_texture = 0;
+  b.materials.push_back(m);
+  clpt_test::GltfMesh plane;
+  const float h = 20.0f, periods = 10.0f;
+  plane.positions = {-h, 0, h, h, 0, h, h, 0, -h, -h, 0, -h};
+  plane.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+  plane.uvs = {0, periods, periods, periods, periods, 0, 0, 0};
+  plane.indices = {0, 1, 2, 0, 2, 3};
+  b.meshes.push_back(plane);
+  b.camera = true;
+  b.cam_pos[0] = 0.3f, b.cam_pos[1] = 1.0f, b.cam_pos[2] = 19.0f;
+  b.cam_rot_x = -0.2f;
+  b.cam_yfov = 0.8f;
+  return b.json();
+}
+
+clpt_scene load_json(clpt_context ctx, const std::string& js, const char* name) {
+  clpt_scene s = nullptr;
+  if (clpt_scene_load_memory(ctx, js.data(), js.size(), nullptr, name, &s) != CLPT_OK) {
+    std::fprintf(stderr, "load failed: %s\n", clpt_context_last_error(ctx));
+    std::exit(1);
+  }
+  return s;
+}
+
+std::vector<float> render_linear(clpt_context ctx, clpt_scene s, int32_t dev, uint32_t w, uint32_t h,
+                                 uint32_t depth, uint32_t spp, uint32_t seed, double* seconds = nullptr) {
+  clpt_renderer r = renderer(ctx, s, dev, w, h, depth, seed);
+  auto t0 = Clock::now();
+  clpt_renderer_render(r, spp);
+  if (seconds) *seconds = since(t0);
+  std::vector<float> img(size_t(w) * h * 4);
+  clpt_renderer_read_linear(r, img.data(), img.size());
+  clpt_renderer_release(r);
+  return img;
+}
+
+double rel_mse(const std::vector<float>& x, const std::vector<float>& ref) {
+  double e = 0.0;
+  size_t n = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (i % 4 == 3) continue;
+    const double d = double(x[i]) - ref[i];
+    e += d * d / (double(ref[i]) * ref[i] + 1e-2);
+    ++n;
+  }
+  return e / double(n);
+}
 
 }  // namespace
 
@@ -242,6 +311,53 @@ int main(int argc, char** argv) {
       clpt_scene_release(s);
     }
   }
+  if (want("textures")) {
+    section("Texture filtering: checkerboard plane at grazing angles, 64x64, emission only");
+    // The reference integrates the pixel box over the unfiltered (bilinear, level 0) texture with
+    // 1024 jittered samples; the test images have 16. relMSE is averaged over 4 seeds.
+    clpt_scene no_mips = load_json(ctx, checker_plane(false), "checker (minFilter LINEAR)");
+    clpt_scene mips = load_json(ctx, checker_plane(true), "checker (trilinear)");
+    const std::vector<float> ref = render_linear(ctx, no_mips, int32_t(dev), 64, 64, 0, 1024, 999);
+    const std::vector<float> ref_mips = render_linear(ctx, mips, int32_t(dev), 64, 64, 0, 1024, 998);
+    std::printf("| filtering | relMSE 16 spp vs reference | relMSE 1024 spp vs reference (bias) |\n|---|---:|---:|\n");
+    for (int k = 0; k < 2; ++k) {
+      clpt_scene s = k == 0 ? no_mips : mips;
+      double e = 0.0;
+      for (uint32_t seed = 1; seed <= 4; ++seed)
+        e += rel_mse(render_linear(ctx, s, int32_t(dev), 64, 64, 0, 16, seed), ref) / 4.0;
+      std::printf("| %s | %.3e | %.3e |\n", k == 0 ? "level 0 only (bilinear)" : "mip maps, ray cones (trilinear)", e,
+                  k == 0 ? 0.0 : rel_mse(ref_mips, ref));
+    }
+    clpt_scene_release(no_mips);
+    clpt_scene_release(mips);
+  }
+
+  if (want("features")) {
+    section("Kernel specialisation: scene features vs every feature on (256x256, max depth 16)");
+    // CLPT_ALL_FEATURES=1 makes the packer set every feature bit and fill every per-vertex array
+    // (host/scene/pack.h), i.e. the kernel a renderer without specialisation would run.
+    std::printf("| scene | kernel | Msamples/s | ratio |\n|---|---|---:|---:|\n");
+    std::vector<std::string> scenes = {""};
+    if (exists(helmet)) scenes.push_back(helmet);
+    for (const std::string& path : scenes) {
+      double rate[2] = {0.0, 0.0};
+      for (int all = 0; all < 2; ++all) {
+        if (all) setenv("CLPT_ALL_FEATURES", "1", 1);
+        else unsetenv("CLPT_ALL_FEATURES");
+        clpt_scene s = load(ctx, path);
+        clpt_renderer r = renderer(ctx, s, int32_t(dev), 256, 256, 16);
+        uint32_t spp = 0;
+        rate[all] = samples_per_second(r, 256, 256, o.seconds, &spp);
+        clpt_renderer_release(r);
+        clpt_scene_release(s);
+      }
+      unsetenv("CLPT_ALL_FEATURES");
+      const char* name = path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf";
+      std::printf("| %s | specialised | %.3f | %.2f |\n", name, rate[0] / 1e6, rate[0] / rate[1]);
+      std::printf("| %s | all features | %.3f | 1.00 |\n", name, rate[1] / 1e6);
+    }
+  }
+
   clpt_context_release(ctx);
   return 0;
 }

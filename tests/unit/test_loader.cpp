@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "png_util.h"
 #include "scene/scene.h"
 
 namespace {
@@ -541,6 +542,215 @@ TEST(Loader, MaterialsAndEmissiveStrength) {
   EXPECT_EQ(s.triangle_materials, (std::vector<uint32_t>{0, 1, 2}));
 }
 
+// ---- Texture coordinates, colours, tangents ----
+
+// A document with one 1×1 image and texture; `material` JSON is the file's only material.
+void add_texture(Doc& d, const std::string& material) {
+  const std::vector<uint8_t> px = {128, 128, 255};
+  d.top += ",\"images\":[{\"uri\":\"" + clpt_test::data_uri("image/png", clpt_test::encode_png8(1, 1, 3, px)) +
+           "\"}],\"textures\":[{\"source\":0}]";
+  d.materials.push_back(material);
+}
+
+// The quad with extra attributes (JSON members after NORMAL, e.g. ",\"TEXCOORD_0\":3").
+std::string quad_prim_with(Doc& d, const std::string& attributes, int material = 0) {
+  const int pos = d.vec3(kQuad), nrm = d.vec3(kQuadNormals), idx = d.indices(kQuadIndices);
+  return "{\"attributes\":{\"POSITION\":" + std::to_string(pos) + ",\"NORMAL\":" + std::to_string(nrm) +
+         attributes + "},\"indices\":" + std::to_string(idx) + ",\"material\":" + std::to_string(material) + "}";
+}
+
+TEST(Loader, TexcoordsFloatAndNormalizedIntegers) {
+  // The same UVs as float, normalized unsigned byte and normalized unsigned short; the material
+  // samples set 0 and set 1, so both are loaded.
+  const std::vector<float> uvf = {0, 1, 1, 1, 1, 0, 0, 0.5f};
+  const std::vector<uint8_t> uvb = {0, 255, 255, 255, 255, 0, 0, 51};
+  const std::vector<uint16_t> uvs = {0, 65535, 65535, 65535, 65535, 0, 0, 13107};
+  const std::vector<float> expect = {0, 1, 1, 1, 1, 0, 0, 0.2f};
+  for (int variant = 0; variant < 3; ++variant) {
+    Doc d;
+    add_texture(d, "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0},"
+                   "\"metallicRoughnessTexture\":{\"index\":0,\"texCoord\":1}}}");
+    int uv0 = -1;
+    if (variant == 0) uv0 = d.accessor(d.view(uvf.data(), 32), 5126, 4, "VEC2");
+    if (variant == 1) uv0 = d.accessor(d.view(uvb.data(), 8), 5121, 4, "VEC2", 0, ",\"normalized\":true");
+    if (variant == 2) uv0 = d.accessor(d.view(uvs.data(), 16), 5123, 4, "VEC2", 0, ",\"normalized\":true");
+    const int uv1 = d.accessor(d.view(uvf.data(), 32), 5126, 4, "VEC2");
+    d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(uv0) + ",\"TEXCOORD_1\":" + std::to_string(uv1))});
+    d.node("\"mesh\":0");
+    const Scene s = load(d.json());
+    ASSERT_EQ(s.texcoords[0].size(), 4u) << variant;
+    ASSERT_EQ(s.texcoords[1].size(), 4u) << variant;
+    for (size_t v = 0; v < 4; ++v) {
+      EXPECT_NEAR(s.texcoords[0][v].x, variant == 0 ? uvf[2 * v] : expect[2 * v], 1e-6f) << variant;
+      EXPECT_NEAR(s.texcoords[0][v].y, variant == 0 ? uvf[2 * v + 1] : expect[2 * v + 1], 1e-6f) << variant;
+      EXPECT_EQ(s.texcoords[1][v], glm::vec2(uvf[2 * v], uvf[2 * v + 1]));
+    }
+  }
+}
+
+TEST(Loader, TexcoordsLoadedOnlyWhenATextureUsesThem) {
+  const std::vector<float> uvf = {0, 1, 1, 1, 1, 0, 0, 0};
+  Doc d;
+  d.materials.push_back("{}");
+  const int uv = d.accessor(d.view(uvf.data(), 32), 5126, 4, "VEC2");
+  d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(uv))});
+  d.node("\"mesh\":0");
+  const Scene s = load(d.json());
+  EXPECT_TRUE(s.texcoords[0].empty());
+  EXPECT_TRUE(s.tangents.empty());
+  EXPECT_TRUE(s.colors.empty());
+}
+
+TEST(Loader, TextureWithoutUvsWarns) {
+  Doc d;
+  add_texture(d, "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}");
+  d.mesh({quad_prim(d)});
+  d.mesh({quad_prim(d)});
+  d.meshes[0].insert(d.meshes[0].find("\"indices\""), "\"material\":0,");
+  d.node("\"mesh\":0");
+  const Scene s = load(d.json());
+  ASSERT_EQ(s.texcoords[0].size(), 4u);
+  EXPECT_EQ(s.texcoords[0][2], glm::vec2(0.0f));
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("TEXCOORD_0"), std::string::npos) << s.warnings[0];
+}
+
+TEST(Loader, ColorsVec3Vec4FloatAndNormalized) {
+  const std::vector<float> c3 = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0.5f, 0.5f, 0.5f};
+  const std::vector<uint8_t> c4b = {255, 0, 0, 255, 0, 255, 0, 128, 0, 0, 255, 0, 51, 51, 51, 255};
+  const std::vector<uint16_t> c4s = {65535, 0, 0, 65535, 0, 65535, 0, 32768, 0, 0, 65535, 0,
+                                     13107, 13107, 13107, 65535};
+  const std::vector<float> c4f_bad = {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 2, 0, 0.2f, 0.2f, 0.2f, 1};
+  for (int variant = 0; variant < 4; ++variant) {
+    Doc d;
+    d.materials.push_back("{}");
+    int c = -1;
+    if (variant == 0) c = d.accessor(d.view(c3.data(), 48), 5126, 4, "VEC3");
+    if (variant == 1) c = d.accessor(d.view(c4b.data(), 16), 5121, 4, "VEC4", 0, ",\"normalized\":true");
+    if (variant == 2) c = d.accessor(d.view(c4s.data(), 32), 5123, 4, "VEC4", 0, ",\"normalized\":true");
+    if (variant == 3) c = d.accessor(d.view(c4f_bad.data(), 64), 5126, 4, "VEC4");
+    d.mesh({quad_prim_with(d, ",\"COLOR_0\":" + std::to_string(c))});
+    d.node("\"mesh\":0");
+    const Scene s = load(d.json());
+    ASSERT_EQ(s.colors.size(), 4u) << variant;
+    EXPECT_EQ(s.colors[0], glm::vec4(1, 0, 0, 1)) << variant;
+    if (variant == 0) {
+      EXPECT_EQ(s.colors[3], glm::vec4(0.5f, 0.5f, 0.5f, 1.0f));  // VEC3: alpha 1
+    } else {
+      EXPECT_NEAR(s.colors[1].w, 0.5f, 2e-3f) << variant;
+      EXPECT_NEAR(s.colors[3].x, 0.2f, 1e-6f) << variant;
+      EXPECT_EQ(s.colors[2], glm::vec4(0, 0, 1, 0)) << variant;  // float 2 is clamped to 1
+    }
+  }
+}
+
+TEST(Loader, AttributeErrorsNameTheAccessor) {
+  const std::vector<float> uv3 = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  Doc d;
+  add_texture(d, "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}");
+  const int bad = d.accessor(d.view(uv3.data(), 48), 5126, 4, "VEC3");
+  d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(bad))});
+  d.node("\"mesh\":0");
+  const clpt::Error e = load_error(d.json());
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "TEXCOORD_0 of mesh 0 primitive 0", "VEC3 is not a valid type");
+
+  const std::vector<float> nan_uv = {0, 0, 1, 0, std::nanf(""), 1, 0, 1};
+  Doc d2;
+  add_texture(d2, "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}");
+  const int nuv = d2.accessor(d2.view(nan_uv.data(), 32), 5126, 4, "VEC2");
+  d2.mesh({quad_prim_with(d2, ",\"TEXCOORD_0\":" + std::to_string(nuv))});
+  d2.node("\"mesh\":0");
+  const clpt::Error e2 = load_error(d2.json());
+  EXPECT_ERROR(e2, CLPT_ERROR_INVALID_SCENE, "TEXCOORD_0", "element 2 is NaN");
+}
+
+const char* kNormalMapped = "{\"normalTexture\":{\"index\":0}}";
+
+TEST(Loader, TangentsFromTheFileFollowTheTransform) {
+  // TANGENT +X with w = −1; a second instance mirrored in x flips both the direction and w.
+  const std::vector<float> uvf = {0, 1, 1, 1, 1, 0, 0, 0};
+  const std::vector<float> tan = {1, 0, 0, -1, 1, 0, 0, -1, 1, 0, 0, -1, 2, 0, 0, -1};  // not unit
+  Doc d;
+  add_texture(d, kNormalMapped);
+  const int uv = d.accessor(d.view(uvf.data(), 32), 5126, 4, "VEC2");
+  const int t = d.accessor(d.view(tan.data(), 64), 5126, 4, "VEC4");
+  d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(uv) + ",\"TANGENT\":" + std::to_string(t))});
+  d.node("\"mesh\":0");
+  d.node("\"mesh\":0,\"scale\":[-1,1,1]");
+  const Scene s = load(d.json());
+  ASSERT_EQ(s.tangents.size(), 8u);
+  EXPECT_EQ(s.generated_tangents, 0u);
+  for (size_t v = 0; v < 4; ++v) {
+    expect_vec(glm::vec3(s.tangents[v]), {1, 0, 0});
+    EXPECT_EQ(s.tangents[v].w, -1.0f);
+    expect_vec(glm::vec3(s.tangents[4 + v]), {-1, 0, 0});
+    EXPECT_EQ(s.tangents[4 + v].w, 1.0f);
+  }
+}
+
+TEST(Loader, TangentsGeneratedFromUvs) {
+  // Standard layout (u right, v down the image = −y): T = +X, w = +1. Mirrored in u: T = −X and
+  // w = −1, so the bitangent cross(N, T)·w is still the image's up (+Y).
+  for (int mirrored = 0; mirrored < 2; ++mirrored) {
+    const std::vector<float> uvf = mirrored ? std::vector<float>{1, 1, 0, 1, 0, 0, 1, 0}
+                                            : std::vector<float>{0, 1, 1, 1, 1, 0, 0, 0};
+    Doc d;
+    add_texture(d, kNormalMapped);
+    const int uv = d.accessor(d.view(uvf.data(), 32), 5126, 4, "VEC2");
+    d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(uv))});
+    d.node("\"mesh\":0");
+    const Scene s = load(d.json());
+    ASSERT_EQ(s.tangents.size(), 4u);
+    EXPECT_EQ(s.generated_tangents, 4u);
+    for (const glm::vec4& t : s.tangents) {
+      expect_vec(glm::vec3(t), {mirrored ? -1.0f : 1.0f, 0, 0});
+      EXPECT_EQ(t.w, mirrored ? -1.0f : 1.0f);
+      const glm::vec3 b = glm::cross(glm::vec3(0, 0, 1), glm::vec3(t)) * t.w;
+      expect_vec(b, {0, 1, 0});
+    }
+  }
+}
+
+TEST(Loader, GeneratedTangentsSplitMirroredSeamsAndSurviveDegenerateUvs) {
+  // Two quads side by side sharing the edge x = 1: the right one's UVs mirror the left's.
+  const std::vector<float> pos = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 2, 1, 0};
+  const std::vector<float> nrm = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+  const std::vector<float> uvf = {0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 0, 0};
+  const std::vector<uint32_t> idx = {0, 1, 2, 0, 2, 3, 1, 4, 5, 1, 5, 2};
+  Doc d;
+  add_texture(d, kNormalMapped);
+  const int p = d.vec3(pos), n = d.vec3(nrm);
+  const int uv = d.accessor(d.view(uvf.data(), uvf.size() * 4), 5126, 6, "VEC2");
+  const int ix = d.indices(idx);
+  d.mesh({"{\"attributes\":{\"POSITION\":" + std::to_string(p) + ",\"NORMAL\":" + std::to_string(n) +
+          ",\"TEXCOORD_0\":" + std::to_string(uv) + "},\"indices\":" + std::to_string(ix) + ",\"material\":0}"});
+  d.node("\"mesh\":0");
+  const Scene s = load(d.json());
+  ASSERT_EQ(s.positions.size(), 8u) << "the two seam vertices are split";
+  ASSERT_EQ(s.triangles.size(), 4u);
+  for (size_t t = 0; t < 4; ++t) {
+    const float want = t < 2 ? 1.0f : -1.0f;
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec4 tan = s.tangents[s.triangles[t][k]];
+      EXPECT_EQ(tan.w, want) << t;
+      expect_vec(glm::vec3(tan), {want, 0, 0});
+    }
+  }
+  // All-zero UVs: no UV frame anywhere; tangents are still unit and perpendicular to the normal.
+  const std::vector<float> zero(8, 0.0f);
+  Doc z;
+  add_texture(z, kNormalMapped);
+  const int zuv = z.accessor(z.view(zero.data(), 32), 5126, 4, "VEC2");
+  z.mesh({quad_prim_with(z, ",\"TEXCOORD_0\":" + std::to_string(zuv))});
+  z.node("\"mesh\":0");
+  const Scene sz = load(z.json());
+  ASSERT_EQ(sz.tangents.size(), 4u);
+  for (const glm::vec4& t : sz.tangents) {
+    EXPECT_NEAR(glm::length(glm::vec3(t)), 1.0f, 1e-5f);
+    EXPECT_NEAR(t.z, 0.0f, 1e-5f);
+  }
+}
+
 // ---- Errors ----
 
 TEST(LoaderErrors, MissingFile) {
@@ -765,9 +975,21 @@ TEST(LoaderScenes, DamagedHelmetWithCameraAndSun) {
   ASSERT_TRUE(s.has_sun);
   expect_vec(s.sun.direction, glm::normalize(glm::vec3(0.4f, 1.0f, 0.6f)), 1e-4f);
   expect_vec(s.sun.irradiance, {3, 3, 3});
-  // The only warning is the one about textures not being applied yet.
+  // Textures: four images decoded (albedo, metalRoughness, emissive, normal); the occlusion image
+  // is referenced but neither decoded nor applied, and the only warning says so.
   ASSERT_EQ(s.warnings.size(), 1u);
-  EXPECT_NE(s.warnings[0].find("use textures"), std::string::npos) << s.warnings[0];
+  EXPECT_NE(s.warnings[0].find("occlusionTexture: not applied"), std::string::npos) << s.warnings[0];
+  ASSERT_EQ(s.images.size(), 5u);
+  size_t decoded = 0;
+  for (const clpt::SceneImage& im : s.images) decoded += im.width == 2048;
+  EXPECT_EQ(decoded, 4u);
+  const clpt::SceneMaterial& m = s.materials[0];
+  EXPECT_TRUE(m.base_color_texture.valid() && m.metallic_roughness_texture.valid() &&
+              m.normal_texture.valid() && m.emissive_texture.valid() && m.occlusion_texture.valid());
+  EXPECT_EQ(s.texcoords[0].size(), s.positions.size());
+  // No TANGENT in the file: generated for every vertex (seams split).
+  EXPECT_EQ(s.tangents.size(), s.positions.size());
+  EXPECT_EQ(s.generated_tangents, s.positions.size());
 }
 
 TEST(LoaderScenes, DamagedHelmetGrid) {

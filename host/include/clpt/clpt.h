@@ -207,6 +207,66 @@ typedef struct clpt_render_stats {
 
 CLPT_API clpt_status clpt_renderer_get_stats(clpt_renderer renderer, clpt_render_stats* stats);
 
+/* ---- Cameras ---- */
+typedef enum clpt_projection {
+  CLPT_PROJECTION_PERSPECTIVE = 0,
+  CLPT_PROJECTION_ORTHOGRAPHIC = 1
+} clpt_projection;
+
+typedef struct clpt_camera {
+  float position[3];          /* world space */
+  float forward[3];           /* view direction (normalised when set) */
+  float up[3];                /* roughly up: re-orthogonalised against forward when set */
+  clpt_projection projection;
+  float yfov;                 /* vertical field of view, radians, in (0, pi) (perspective) */
+  float ymag;                 /* half the height of the view volume, > 0 (orthographic) */
+} clpt_camera;                /* the film's aspect ratio is always the film's width / height */
+
+/* The scene's cameras: every camera node of the glTF file in scene-graph pre-order (children in
+ * file order), or, when the file has none, one camera clpt made to frame the scene. Camera 0 is the
+ * one a new renderer starts with. */
+CLPT_API uint32_t clpt_scene_camera_count(clpt_scene scene);
+CLPT_API clpt_status clpt_scene_get_camera(clpt_scene scene, uint32_t index, clpt_camera* camera);
+
+/* ---- Interactive changes ----
+ * The functions below change what a renderer renders without rebuilding its kernel: they are launch
+ * parameters, uploaded with each launch, so a change costs microseconds plus the next launch. Every
+ * setter clears the film (sample count back to 0) on success; on failure nothing changes. */
+
+/* The camera in use (camera 0 of the scene until clpt_renderer_set_camera). */
+CLPT_API clpt_status clpt_renderer_get_camera(clpt_renderer renderer, clpt_camera* camera);
+
+/* Fails with CLPT_ERROR_INVALID_ARGUMENT for non-finite values, a zero forward vector, an up
+ * vector parallel to forward, yfov outside (0, pi) or ymag <= 0. */
+CLPT_API clpt_status clpt_renderer_set_camera(clpt_renderer renderer, const clpt_camera* camera);
+
+/* The film size in pixels. */
+CLPT_API clpt_status clpt_renderer_get_size(clpt_renderer renderer, uint32_t* width, uint32_t* height);
+
+/* Replaces the film by a cleared one of width × height (1 … 32768 a side); the camera keeps its
+ * field of view and takes the new aspect ratio. The new film is allocated before the old one is
+ * released, so on failure (CLPT_ERROR_OUT_OF_MEMORY, CLPT_ERROR_DEVICE) the old film, size and
+ * samples are kept. The scene stays on the device and the kernel is not rebuilt. */
+CLPT_API clpt_status clpt_renderer_resize(clpt_renderer renderer, uint32_t width, uint32_t height);
+
+/* Maximum surface interactions per path (as clpt_renderer_settings.max_depth), 0 … 1024. */
+CLPT_API clpt_status clpt_renderer_set_max_depth(clpt_renderer renderer, uint32_t max_depth);
+
+/* Constant environment radiance, linear RGB, each finite and >= 0. */
+CLPT_API clpt_status clpt_renderer_set_background(clpt_renderer renderer, const float rgb[3]);
+
+typedef struct clpt_sun {
+  float direction[3];         /* towards the sun (opposite to the light's travel); normalised when set */
+  float irradiance[3];        /* linear RGB irradiance on a surface facing the sun (lux-like units) */
+} clpt_sun;
+
+/* The sun: a KHR_lights_punctual directional light of the scene. A scene without one gets a kernel
+ * without sun code, so for its renderers both functions fail with CLPT_ERROR_UNSUPPORTED (load a
+ * scene with a directional light to have a sun to edit). set: direction non-zero and finite,
+ * irradiance finite and >= 0 (0 switches the sun off without rebuilding). */
+CLPT_API clpt_status clpt_renderer_get_sun(clpt_renderer renderer, clpt_sun* sun);
+CLPT_API clpt_status clpt_renderer_set_sun(clpt_renderer renderer, const clpt_sun* sun);
+
 /* ---- Reading and saving the image ---- */
 typedef enum clpt_tonemap {
   CLPT_TONEMAP_CLAMP = 0,    /* linear, clipped to [0,1] */

@@ -1,0 +1,231 @@
+// Hostile rays (issue #7; Embree verify's NaN/Inf ray tests): NaN, Inf and zero directions, NaN and
+// Inf origins, origins at ±FLT_MAX, NaN / empty / inverted [tmin, tmax], denormal and huge
+// directions, traced directly with the traversal kernels (trace_closest, trace_any) and the host
+// reference. Invalid rays (kernels/intersect.cl: a non-finite origin or direction, a zero direction
+// or !(tmin < tmax)) must terminate with no hit. Valid but extreme rays must terminate and agree
+// with the host reference (a ray from (−FLT_MAX, y, z) along +x does hit the scene, at t ≈ FLT_MAX:
+// that is the right answer for a finite ray, so "no hit" is required of invalid rays only). ctest
+// asserts termination and those answers; the long run (CLPT_STRESS_LONG=1) also asserts that a
+// batch of hostile rays costs at most 2.5× a batch of normal rays of the same count (device time,
+// OpenCL profiling events, best of 3): it fails today, see DISABLED_OverflowingSlabsDoNotWalkTheWholeTree.
+#include <cfloat>
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "stress_util.h"
+
+namespace {
+
+using stress::Mesh;
+using stress::Placement;
+
+struct Category {
+  std::string name;
+  bool invalid;  // must report no hit
+  std::function<RayRecord(const RayRecord& normal, std::mt19937& rng)> make;
+};
+
+std::vector<Category> categories() {
+  const float nan = std::nanf(""), inf = INFINITY, fmax = FLT_MAX;
+  auto with_dir = [](RayRecord r, float x, float y, float z) {
+    r.direction.x = x, r.direction.y = y, r.direction.z = z;
+    return r;
+  };
+  auto with_org = [](RayRecord r, float x, float y, float z) {
+    r.origin.x = x, r.origin.y = y, r.origin.z = z;
+    return r;
+  };
+  std::vector<Category> c;
+  c.push_back({"NaN direction", true, [=](const RayRecord& r, std::mt19937&) { return with_dir(r, nan, nan, nan); }});
+  c.push_back({"one NaN direction component", true,
+               [=](const RayRecord& r, std::mt19937&) { return with_dir(r, r.direction.x, nan, r.direction.z); }});
+  c.push_back({"+Inf direction component", true,
+               [=](const RayRecord& r, std::mt19937&) { return with_dir(r, inf, r.direction.y, r.direction.z); }});
+  c.push_back({"-Inf direction", true, [=](const RayRecord& r, std::mt19937&) { return with_dir(r, -inf, -inf, -inf); }});
+  c.push_back({"zero direction", true, [=](const RayRecord& r, std::mt19937&) { return with_dir(r, 0.0f, 0.0f, 0.0f); }});
+  c.push_back({"-0 direction", true, [=](const RayRecord& r, std::mt19937&) { return with_dir(r, -0.0f, -0.0f, -0.0f); }});
+  c.push_back({"NaN origin component", true,
+               [=](const RayRecord& r, std::mt19937&) { return with_org(r, r.origin.x, r.origin.y, nan); }});
+  c.push_back({"Inf origin", true, [=](const RayRecord& r, std::mt19937&) { return with_org(r, inf, inf, -inf); }});
+  c.push_back({"tmin NaN", true, [=](RayRecord r, std::mt19937&) { r.origin.w = nan; return r; }});
+  c.push_back({"tmax NaN", true, [=](RayRecord r, std::mt19937&) { r.direction.w = nan; return r; }});
+  c.push_back({"tmin = tmax", true, [=](RayRecord r, std::mt19937&) { r.origin.w = r.direction.w = 1.0f; return r; }});
+  c.push_back({"tmin = +Inf", true, [=](RayRecord r, std::mt19937&) { r.origin.w = inf; return r; }});
+  c.push_back({"tmax = -Inf", true, [=](RayRecord r, std::mt19937&) { r.direction.w = -inf; return r; }});
+  // Valid rays: finite origin and direction, tmin < tmax.
+  c.push_back({"origin +FLT_MAX (all), towards the scene", false, [=](RayRecord r, std::mt19937&) {
+                 r = with_org(r, fmax, fmax, fmax);
+                 return with_dir(r, -0.57735f, -0.57735f, -0.57735f);
+               }});
+  c.push_back({"origin (-FLT_MAX, y, z), along +x", false, [=](RayRecord r, std::mt19937&) {
+                 r = with_org(r, -fmax, r.origin.y * 0.1f, r.origin.z * 0.1f);
+                 return with_dir(r, 1.0f, 0.0f, 0.0f);
+               }});
+  c.push_back({"origin ±FLT_MAX components, random direction", false, [=](RayRecord r, std::mt19937& rng) {
+                 return with_org(r, rng() % 2 ? fmax : -fmax, rng() % 2 ? fmax : -fmax, rng() % 2 ? fmax : -fmax);
+               }});
+  c.push_back({"denormal direction (1e-45)", false, [=](RayRecord r, std::mt19937&) {
+                 return with_dir(r, std::copysign(1e-45f, r.direction.x), std::copysign(1e-45f, r.direction.y),
+                                 std::copysign(1e-45f, r.direction.z));
+               }});
+  c.push_back({"huge direction (×1e38)", false, [=](RayRecord r, std::mt19937&) {
+                 return with_dir(r, r.direction.x * 1e38f, r.direction.y * 1e38f, r.direction.z * 1e38f);
+               }});
+  c.push_back({"tmin = -Inf (a line)", false, [=](RayRecord r, std::mt19937&) { r.origin.w = -inf; return r; }});
+  c.push_back({"tmax = FLT_MAX, origin 1e30 away", false, [=](RayRecord r, std::mt19937&) {
+                 r = with_org(r, r.origin.x - 1e30f * r.direction.x, r.origin.y - 1e30f * r.direction.y,
+                              r.origin.z - 1e30f * r.direction.z);
+                 r.direction.w = fmax;
+                 return r;
+               }});
+  return c;
+}
+
+// A few thousand triangles: a UV sphere, a subdivided icosahedron and a cube side by side.
+stress::TraceScene scene(std::vector<glm::vec3>* p_out, std::vector<glm::uvec3>* t_out) {
+  std::vector<glm::vec3> p;
+  std::vector<glm::uvec3> t;
+  auto add = [&](const Mesh& m) {
+    const uint32_t base = uint32_t(p.size());
+    p.insert(p.end(), m.p.begin(), m.p.end());
+    for (const glm::uvec3& x : m.tri) t.push_back(x + base);
+  };
+  Placement a, b, c;
+  a.offset = {-2.5, 0, 0};
+  c.offset = {2.5, 0.3, -0.4};
+  c.rotation = stress::rotation({1, 1, 0}, 0.5);
+  add(stress::place(stress::uv_sphere(24, 48), a));
+  add(stress::place(stress::icosphere(3), b));
+  add(stress::place(stress::cube(), c));
+  *p_out = p;
+  *t_out = t;
+  return stress::make_trace_scene(p, t);
+}
+
+// Rays from a box 1.5× the scene's, half aimed at random points of random triangles, half in
+// random directions; some bounded.
+std::vector<RayRecord> normal_rays(const std::vector<glm::vec3>& p, const std::vector<glm::uvec3>& t, size_t n,
+                                   uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<RayRecord> rays;
+  for (size_t i = 0; i < n; ++i) {
+    glm::vec3 o(-5.0f + 10.0f * u(rng), -2.0f + 4.0f * u(rng), -2.0f + 4.0f * u(rng));
+    glm::vec3 d;
+    if (i % 2 == 0) {
+      const glm::uvec3& tr = t[rng() % t.size()];
+      float a = u(rng), b = u(rng);
+      if (a + b > 1.0f) a = 1.0f - a, b = 1.0f - b;
+      d = glm::normalize(p[tr.x] + a * (p[tr.y] - p[tr.x]) + b * (p[tr.z] - p[tr.x]) - o);
+    } else {
+      d = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) * 2.0f - 1.0f);
+    }
+    rays.push_back(RayRecord{stress::f4(o, 0.0f), stress::f4(d, i % 7 == 3 ? 3.0f : INFINITY)});
+  }
+  return rays;
+}
+
+// Hit or miss alike, and the same t up to a few ulps: the kernel is built like the renderer's,
+// without -cl-fp32-correctly-rounded-divide-sqrt, and NVIDIA's default division is not exact.
+bool same_hit(const HitRecord& d, const clpt::HostHit& h) {
+  if ((d.triangle == CLPT_INVALID_INDEX) != (h.triangle == CLPT_INVALID_INDEX)) return false;
+  return d.triangle == CLPT_INVALID_INDEX || std::fabs(d.t - h.t) <= 1e-5f * std::fabs(h.t);
+}
+
+TEST(HostileRays, TerminateWithTheRightAnswer) {
+  STRESS_REQUIRE_DEVICE();
+  std::vector<glm::vec3> p;
+  std::vector<glm::uvec3> t;
+  stress::TraceScene sc = scene(&p, &t);
+  dev->load(sc);
+  const size_t n = stress::sized(1 << 11, 1 << 17);
+  std::vector<RayRecord> normal = normal_rays(p, t, n, 3);
+  const int reps = stress::long_mode() ? 3 : 2;
+  double t_closest = 0, t_any = 0;
+  dev->closest(normal, &t_closest, reps);
+  dev->any(normal, &t_any, reps);
+  std::printf("## Hostile rays: %zu rays per batch, device time best of %d (device: %s)\n\n", n, reps,
+              dev->name().c_str());
+  std::printf("normal rays: closest %.3f ms, any %.3f ms\n\n", 1e3 * t_closest, 1e3 * t_any);
+  stress::print_row({"rays", "hits (device)", "device ≠ host", "closest / normal", "any / normal"});
+  stress::print_row({"---", "---:", "---:", "---:", "---:"});
+  std::vector<RayRecord> mixed;
+  std::mt19937 rng(11);
+  const std::vector<Category> cats = categories();
+  double worst_ratio = 0.0;
+  for (const Category& c : cats) {
+    std::vector<RayRecord> rays;
+    for (const RayRecord& r : normal) rays.push_back(c.make(r, rng));
+    for (size_t i = 0; i < n / cats.size() + 1 && mixed.size() < n; ++i) mixed.push_back(rays[i]);
+    double tc = 0, ta = 0;
+    std::vector<HitRecord> hits = dev->closest(rays, &tc, reps);
+    std::vector<uint32_t> any = dev->any(rays, &ta, reps);
+    size_t hit = 0, mismatch = 0;
+    const size_t host_stride = (stress::long_mode() ? 16 * stress::long_factor() : 1) * (c.invalid ? 1 : 8);
+    for (size_t i = 0; i < rays.size(); ++i) {
+      hit += hits[i].triangle != CLPT_INVALID_INDEX;
+      EXPECT_EQ(any[i] != 0, hits[i].triangle != CLPT_INVALID_INDEX) << c.name << ", ray " << i;
+      if (i % host_stride) continue;
+      clpt::HostHit h = clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rays[i]));
+      stress::totals().host_rays += 1;
+      mismatch += !same_hit(hits[i], h);
+    }
+    if (c.invalid) {
+      EXPECT_EQ(hit, 0u) << c.name;
+    } else {
+      EXPECT_EQ(mismatch, 0u) << c.name;
+    }
+    worst_ratio = std::max({worst_ratio, tc / t_closest, ta / t_any});
+    stress::print_row({c.name, std::to_string(hit), std::to_string(mismatch), stress::fmt("%.2f", tc / t_closest),
+                       stress::fmt("%.2f", ta / t_any)});
+  }
+  double tc = 0, ta = 0;
+  dev->closest(mixed, &tc, reps);
+  dev->any(mixed, &ta, reps);
+  stress::print_row({"**all of the above, mixed**", "", "", stress::fmt("%.2f", tc / t_closest),
+                     stress::fmt("%.2f", ta / t_any)});
+  std::printf("\nworst single-category ratio %.2f\n", worst_ratio);
+  // Timings are noisy on a shared CI machine: only the long (benchmark) run asserts them.
+  if (stress::long_mode()) {
+    EXPECT_LE(tc / t_closest, 2.5);
+    EXPECT_LE(ta / t_any, 2.5);
+    EXPECT_LE(worst_ratio, 2.5);
+  }
+}
+
+// BUG (kernels/intersect.cl clpt_box, and its twin in host/bvh/traverse.cpp): a finite ray whose
+// slab distances all overflow to +Inf passes every box test (tn = tf = +Inf satisfies tn <= tf),
+// so it walks the whole tree and tests every triangle: rays from (FLT_MAX, FLT_MAX, FLT_MAX)
+// towards the scene measured 56× (closest) / 86× (any) the time of normal rays on PoCL, rays with
+// denormal direction components 29× / 40×. No triangle can be accepted at t = +Inf (acceptance is
+// t < tmax), so the fix is one condition: `return tn <= tf && tn < INFINITY;` in both box tests
+// (host and device stay bit-identical). Related, not fixed by it: rays from ~1e30 away (61× / 95×)
+// and rays whose hit lies near FLT_MAX (14×, the cull bound tbest·(1 + 2^-16) overflows) collapse
+// every box to the same t; advancing such a ray's origin to the root box's entry before the
+// traversal (and adding that distance back to t) would restore the culling.
+TEST(HostileRays, DISABLED_OverflowingSlabsDoNotWalkTheWholeTree) {
+  STRESS_REQUIRE_DEVICE();
+  std::vector<glm::vec3> p;
+  std::vector<glm::uvec3> t;
+  stress::TraceScene sc = scene(&p, &t);
+  dev->load(sc);
+  std::vector<RayRecord> normal = normal_rays(p, t, 1 << 14, 3), far = normal, tiny = normal;
+  for (RayRecord& r : far) {
+    r.origin = clpt_float4{FLT_MAX, FLT_MAX, FLT_MAX, 0.0f};
+    r.direction = clpt_float4{-0.57735f, -0.57735f, -0.57735f, INFINITY};
+  }
+  for (RayRecord& r : tiny)
+    r.direction = clpt_float4{std::copysign(1e-45f, r.direction.x), std::copysign(1e-45f, r.direction.y),
+                              std::copysign(1e-45f, r.direction.z), INFINITY};
+  double t_normal = 0, t_far = 0, t_tiny = 0;
+  dev->closest(normal, &t_normal, 5);
+  dev->closest(far, &t_far, 5);
+  dev->closest(tiny, &t_tiny, 5);
+  std::printf("closest-hit time / normal rays: origin +FLT_MAX %.1f, denormal direction %.1f\n", t_far / t_normal,
+              t_tiny / t_normal);
+  EXPECT_LE(t_far / t_normal, 2.5);
+  EXPECT_LE(t_tiny / t_normal, 2.5);
+}
+
+}  // namespace

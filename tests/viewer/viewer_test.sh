@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The viewer tests: `clpt view` in its scripted mode under Xvfb (Mesa llvmpipe for OpenGL), on the
+# test device. Skips (exit 77) where xvfb-run is missing or no OpenGL 3.3 window can be opened.
+#   viewer_test.sh TEST CLPT PNG_DIFF OUT_DIR DEVICE SOURCE_DIR
+set -u
+test=$1 clpt=$2 png_diff=$3 out=$4/$1 device=$5 src=$6
+mkdir -p "$out" && cd "$out" && rm -f ./*.png ./*.log
+xvfb=(xvfb-run -a -s "-screen 0 1280x1024x24")
+
+skip() { echo "SKIP: $*"; exit 77; }
+fail() { echo "FAIL: $*"; exit 1; }
+
+# Runs `clpt view ARGS` under Xvfb; its log goes to view.log. Skips when no window can be opened.
+view() {
+  timeout -k 5 90 "${xvfb[@]}" "$clpt" view --device "$device" "$@" >view.log 2>&1
+  local rc=$?
+  cat view.log
+  if [ $rc -eq 2 ] && grep -q "cannot open a window" view.log; then skip "no OpenGL 3.3 window under Xvfb"; fi
+  if grep -q "xvfb-run: error" view.log; then skip "Xvfb did not start"; fi
+  return $rc
+}
+
+# The samples= of the image lines in view.log, one a line, and the same with generation=.
+samples() { sed -n 's/^image .*samples=\([0-9]*\).*generation=\([0-9]*\).*/\2 \1/p' view.log; }
+
+command -v xvfb-run >/dev/null || skip "xvfb-run not found (apt-get install xvfb xauth)"
+
+case $test in
+  matches_render)
+    # The window's pixels after reaching the sample limit equal `clpt render` of the same view,
+    # size, seed and sample count. Both sum the same per-sample values in the same order when the
+    # renders are split into launches alike; they may not be (batches differ), and float sums
+    # rounded differently can move a pixel by one 8-bit step, so 1/255 is tolerated.
+    "$clpt" render --device "$device" --width 96 --height 72 --spp 12 --seed 3 -o render.png --quiet ||
+      fail "clpt render failed"
+    view --size 96x72 --spp-limit 12 --seed 3 --frames 2 --screenshot view.png || fail "clpt view exited $?"
+    "$png_diff" view.png render.png --tolerance 1 --size 96x72 || fail "the window does not show the render"
+    ;;
+  camera_move)
+    view --size 128x96 --script "$src/camera_move.script" || fail "clpt view exited $?"
+    # The HUD shows the sample count of the image on screen, which each image line logs.
+    before=$(samples | awk '$1 == 0 {n = $2} END {print n + 0}')
+    after=$(samples | awk '$1 > 0 {print $2; exit}')
+    echo "samples before the move: $before, first image after it: $after"
+    [ "$before" -ge 4 ] || fail "expected >= 4 samples before the move"
+    [ -n "$after" ] && [ "$after" -lt "$before" ] || fail "the sample count did not drop after the move"
+    grep -q "latency_ms=" view.log || fail "no input-to-image latency logged"
+    "$png_diff" before.png after.png --expect-different --tolerance 8 || fail "the image did not change"
+    grep -q "renderers_created=1 " view.log || fail "the camera move rebuilt the renderer"
+    ;;
+  resize)
+    view --size 128x96 --script "$src/resize.script" || fail "clpt view exited $?"
+    "$png_diff" resized.png resized.png --size 200x150 || fail "the screenshot after the resize is not 200x150"
+    "$png_diff" resized_again.png resized_again.png --size 120x90 || fail "the second resize is not 120x90"
+    grep -Eq "^image .*samples=([3-9]|[1-9][0-9]+) size=120x90" view.log || fail "no converging image at 120x90"
+    grep -q "renderers_created=1 " view.log || fail "a resize rebuilt the renderer"
+    ;;
+  robustness)
+    head -c 3000 "$src/../data/cornell_box.glb" >truncated.glb
+    view --size 128x96 --script "$src/robustness.script" || fail "clpt view did not exit 0 (closed mid-batch)"
+    grep -q "cannot load" view.log || fail "the failed load was not reported"
+    grep -Eq "^image .*samples=([3-9]|[1-9][0-9]+)" view.log || fail "rendering stopped after the failed load"
+    ;;
+  *) fail "unknown test $test" ;;
+esac
+echo "ok: viewer.$test"
