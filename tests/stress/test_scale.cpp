@@ -43,17 +43,18 @@ double luminance_change(const stress::Film& f, const stress::Film& ref) {
   return f.mean_radiance() / ref.mean_radiance() - 1.0;
 }
 
-// The range that must hold, from the measured sweep (RESULTS.md has the table):
+// The range that must hold, from the measured sweep (tests/bench/RESULTS.md has the tables):
 //  - near the origin (d = 0), every scale from 0.1 to 1e6: the image is the unit image up to float
-//    rounding (rel MSE ≤ 1e-7 measured, at most 4e-6 of the noise level). Below 0.1 it is not:
-//    offset_ray_origin moves origins whose coordinates are under 1/32 by a fixed 1/65536, which is
-//    1.5 % of the room at s = 1e-3 (rel MSE 0.1 of the noise) and larger than the sphere's 2e-6 gap
-//    over the floor at s = 1e-4 (0.5 of the noise): the constants assume scenes of about unit size;
-//  - away from the origin, as long as one ulp of the offset is at most 1e-5 of the scale (the
-//    2-cm gap spans ≥ 2000 ulps): rel MSE ≤ 0.01 of the noise measured (1.7e-4 at 32 spp). From
-//    there it grows as (ulp / s)²: ~0.3 of the noise at 20 ulps per gap, and the image is wrong
-//    (rel MSE above the noise, the mean off by tens of %) at 2–3 ulps per gap, where the sphere
-//    and the box snap to a grid as coarse as the gap and the light leaks under them.
+//    rounding (≤ 2.5e-4 of the noise level at 256 spp, ≤ 4e-6 at ctest's 32). Below 0.1 it is not:
+//    offset_ray_origin moves coordinates under 1/32 by a fixed 1/65536 ≈ 1.5e-5, which is 1.5 % of
+//    the room at s = 1e-3 (0.09 of the noise, mean +0.5 %) and 7× the sphere's 2e-6 gap over the
+//    floor at s = 1e-4 (1.7 of the noise, mean +3.8 %): those constants assume scenes of unit size;
+//  - away from the origin, while one ulp of the offset is at most 1e-5 of the scale (the 2-cm gap
+//    spans ≥ 2000 ulps): ≤ 0.016 of the noise measured. Beyond, the error depends on ulp(d)/s only:
+//    0.07 of the noise and the mean +0.3 % at 200–330 ulps per gap, 0.7 and +2–3 % at 20–33, and
+//    hundreds of noise levels (mean −50 %) once the gap is under an ulp. What goes first is not the
+//    geometry but the spawn offset: 256 ulps per coordinate, 0.8 cm at 1 km, where the gap is still
+//    330 ulps wide; light then leaks under the sphere and the box.
 // Asserted: rel MSE ≤ 0.05 × the noise level in that range (a 5 % share of paths that changed),
 // and a clean film (no NaN/Inf, no negative sum, every sample counted) everywhere.
 bool must_hold(double s, double d) {

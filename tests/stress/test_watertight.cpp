@@ -280,7 +280,7 @@ struct CaseResult {
 };
 
 CaseResult run_case(stress::Device* dev, const Mesh& m, size_t n, uint32_t seed,
-                    const std::function<bool(const Target&)>& keep = nullptr) {
+                    const std::function<bool(const Target&)>& keep = nullptr, bool host_every_ray = false) {
   const bool convex = m.shape != Shape::Other;
   RaySet s = make_rays(m, n, seed, keep);
   stress::TraceScene sc = stress::make_trace_scene(m);
@@ -296,7 +296,7 @@ CaseResult run_case(stress::Device* dev, const Mesh& m, size_t n, uint32_t seed,
   CaseResult r;
   // The host reference on every ray in ctest, on every 4th in the long run (it is single-threaded;
   // every 4k-th with CLPT_STRESS_LONG_FACTOR=k).
-  const size_t host_stride = stress::long_mode() ? 4 * stress::long_factor() : 1;
+  const size_t host_stride = stress::long_mode() && !host_every_ray ? 4 * stress::long_factor() : 1;
   for (size_t i = 0; i < s.rays.size(); ++i) {
     size_t before = r.device.leaks();
     classify(s, i, convex, dts[i], any_to[i] != 0, any_before[i] != 0, &r.device);
@@ -412,9 +412,9 @@ TEST(Watertight, NegativeControlFindsAHole) {
   md.tri.erase(md.tri.begin() + removed);
   Mesh holed = stress::place(md, pl);
   EXPECT_FALSE(holed.closed);
-  CaseResult r = run_case(dev, holed, 400, 5, [&](const Target& t) {
-    return point_triangle_distance(glm::dvec3(t.p), full, removed) < 1e-6;
-  });
+  CaseResult r = run_case(
+      dev, holed, 400, 5,
+      [&](const Target& t) { return point_triangle_distance(glm::dvec3(t.p), full, removed) < 1e-6; }, true);
   print_header();
   report(holed, r);
   EXPECT_GT(r.device.pass_through, 10u);
