@@ -44,6 +44,26 @@ inline int32_t test_device_index(clpt_context ctx) {
   return static_cast<int32_t>(idx);
 }
 
+// The C API side shared by the render tests: one context and the suite's device per test process.
+struct ApiFixture {
+  clpt_context ctx = nullptr;
+  int32_t device = -1;
+  ApiFixture() {
+    ctx = make_context();
+    device = ctx ? test_device_index(ctx) : -1;
+  }
+  ~ApiFixture() { clpt_context_release(ctx); }
+};
+
+inline ApiFixture& api_fixture() {
+  static ApiFixture f;
+  return f;
+}
+
+#define CLPT_REQUIRE_API_DEVICE()        \
+  if (clpt_test::api_fixture().device < 0) \
+  GTEST_SKIP() << "no OpenCL device matches '" << clpt_test::device_spec() << "'"
+
 // Internal-API side: the suite's device entry (skips the calling test when there is none).
 inline bool internal_test_device(clpt::DeviceEntry* out) {
   auto devices = clpt::enumerate_devices();

@@ -11,23 +11,8 @@
 
 namespace {
 
-struct Fixture {
-  clpt_context ctx = nullptr;
-  int32_t device = -1;
-  Fixture() {
-    ctx = clpt_test::make_context();
-    device = ctx ? clpt_test::test_device_index(ctx) : -1;
-  }
-  ~Fixture() { clpt_context_release(ctx); }
-};
-
-Fixture& fixture() {
-  static Fixture f;
-  return f;
-}
-
-#define REQUIRE_DEVICE()                                                                     \
-  if (fixture().device < 0) GTEST_SKIP() << "no OpenCL device matches '" << clpt_test::device_spec() << "'"
+clpt_test::ApiFixture& fixture() { return clpt_test::api_fixture(); }
+#define REQUIRE_DEVICE() CLPT_REQUIRE_API_DEVICE()
 
 clpt_scene load_default() {
   clpt_scene s = nullptr;

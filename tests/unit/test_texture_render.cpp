@@ -24,24 +24,8 @@ using clpt_test::GltfBuilder;
 using clpt_test::GltfMaterial;
 using clpt_test::GltfMesh;
 
-struct Fixture {
-  clpt_context ctx = nullptr;
-  int32_t device = -1;
-  Fixture() {
-    ctx = clpt_test::make_context();
-    device = ctx ? clpt_test::test_device_index(ctx) : -1;
-  }
-  ~Fixture() { clpt_context_release(ctx); }
-};
-
-Fixture& fixture() {
-  static Fixture f;
-  return f;
-}
-
-#define REQUIRE_DEVICE()      \
-  if (fixture().device < 0) \
-  GTEST_SKIP() << "no OpenCL device matches '" << clpt_test::device_spec() << "'"
+clpt_test::ApiFixture& fixture() { return clpt_test::api_fixture(); }
+#define REQUIRE_DEVICE() CLPT_REQUIRE_API_DEVICE()
 
 // ---- The test view: camera at (0, 0, 3) looking down −Z, yfov 0.7, a quad z = 0 filling it ----
 constexpr uint32_t kSize = 32;
