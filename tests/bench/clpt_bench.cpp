@@ -7,6 +7,7 @@
 // against the Mitsuba 3 reference. Scenes from ../shared are skipped when absent.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -319,14 +320,17 @@ int main(int argc, char** argv) {
     clpt_scene mips = load_json(ctx, checker_plane(true), "checker (trilinear)");
     const std::vector<float> ref = render_linear(ctx, no_mips, int32_t(dev), 64, 64, 0, 1024, 999);
     const std::vector<float> ref_mips = render_linear(ctx, mips, int32_t(dev), 64, 64, 0, 1024, 998);
-    std::printf("| filtering | relMSE 16 spp vs reference | relMSE 1024 spp vs reference (bias) |\n|---|---:|---:|\n");
+    // The same with another seed: the noise floor of the 1024-spp column.
+    const std::vector<float> ref_again = render_linear(ctx, no_mips, int32_t(dev), 64, 64, 0, 1024, 997);
+    std::printf("| filtering | relMSE 16 spp vs reference | relMSE 1024 spp vs reference (bias + noise) |\n"
+                "|---|---:|---:|\n");
     for (int k = 0; k < 2; ++k) {
       clpt_scene s = k == 0 ? no_mips : mips;
       double e = 0.0;
       for (uint32_t seed = 1; seed <= 4; ++seed)
         e += rel_mse(render_linear(ctx, s, int32_t(dev), 64, 64, 0, 16, seed), ref) / 4.0;
       std::printf("| %s | %.3e | %.3e |\n", k == 0 ? "level 0 only (bilinear)" : "mip maps, ray cones (trilinear)", e,
-                  k == 0 ? 0.0 : rel_mse(ref_mips, ref));
+                  rel_mse(k == 0 ? ref_again : ref_mips, ref));
     }
     clpt_scene_release(no_mips);
     clpt_scene_release(mips);
@@ -335,23 +339,32 @@ int main(int argc, char** argv) {
   if (want("features")) {
     section("Kernel specialisation: scene features vs every feature on (256x256, max depth 16)");
     // CLPT_ALL_FEATURES=1 makes the packer set every feature bit and fill every per-vertex array
-    // (host/scene/pack.h), i.e. the kernel a renderer without specialisation would run.
-    std::printf("| scene | kernel | Msamples/s | ratio |\n|---|---|---:|---:|\n");
+    // (host/scene/pack.h), i.e. the kernel a renderer without specialisation would run. Both
+    // renderers stay alive and take turns, 5 rounds of seconds/2 each; the best round of each
+    // counts, so other load on the machine biases neither side.
+    std::printf("| scene | kernel | Msamples/s (best of 5) | ratio |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
     for (const std::string& path : scenes) {
       double rate[2] = {0.0, 0.0};
+      clpt_scene s[2];
+      clpt_renderer r[2];
       for (int all = 0; all < 2; ++all) {
         if (all) setenv("CLPT_ALL_FEATURES", "1", 1);
         else unsetenv("CLPT_ALL_FEATURES");
-        clpt_scene s = load(ctx, path);
-        clpt_renderer r = renderer(ctx, s, int32_t(dev), 256, 256, 16);
-        uint32_t spp = 0;
-        rate[all] = samples_per_second(r, 256, 256, o.seconds, &spp);
-        clpt_renderer_release(r);
-        clpt_scene_release(s);
+        s[all] = load(ctx, path);
+        r[all] = renderer(ctx, s[all], int32_t(dev), 256, 256, 16);
       }
       unsetenv("CLPT_ALL_FEATURES");
+      for (int round = 0; round < 5; ++round)
+        for (int all = 0; all < 2; ++all) {
+          uint32_t spp = 0;
+          rate[all] = std::max(rate[all], samples_per_second(r[all], 256, 256, 0.5 * o.seconds, &spp));
+        }
+      for (int all = 0; all < 2; ++all) {
+        clpt_renderer_release(r[all]);
+        clpt_scene_release(s[all]);
+      }
       const char* name = path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf";
       std::printf("| %s | specialised | %.3f | %.2f |\n", name, rate[0] / 1e6, rate[0] / rate[1]);
       std::printf("| %s | all features | %.3f | 1.00 |\n", name, rate[1] / 1e6);
