@@ -1,24 +1,27 @@
 // Binned-SAH BVH build (bvh.h has the contract), flattened into the shared BvhNode layout.
 //
 // Single-threaded, the build is bound by passes over the triangles (~16 levels of binned nodes at
-// 1 M triangles) and by the per-node work of the ~300 k small nodes at the bottom:
+// 1 M triangles), by the per-node work of the ~300 k small nodes at the bottom, and by the page
+// faults of its buffers (~1.3 µs per 4 KiB page here). The layout follows from that:
 //  - each triangle is one 32-byte record (box min + original index, −box max). Storing −max makes
 //    every bound a minimum, so a box grows by one min instruction;
 //  - a bin is one 64-byte record per axis: box, triangle count, centroid bounds. A triangle updates
 //    three of them. The centroid bounds of a child are the union of its bins', which is what lets a
 //    node's partition bin its children in the same pass: one pass per level, not two;
 //  - the partition is in place (branchless Lomuto: the side is unpredictable). A second record
-//    buffer would cost as much again in page faults (~1.3 µs per 4 KiB here, ~11 ms per 1 M
-//    triangles) and its two scattered write streams miss the cache at the top levels;
-//  - nodes of up to kSmall triangles (most nodes: leaves hold ≤ 4) are not binned: their whole
-//    subtree is built from centroids sorted once per axis, by an exact SAH sweep over every
-//    distinct centroid (the limit of ever finer bins, so never a worse split than 16 bins would
-//    find). Subsets are bit masks over at most 16 records, so nothing moves in memory.
+//    buffer would cost as much again in page faults (~11 ms per 1 M triangles). (A two-ended block
+//    partition, which reads each record once, measured slower: its bookkeeping costs more than the
+//    memory traffic it saves.)
+//  - subtrees of up to kSmall triangles (most nodes: leaves hold ≤ 4) are not binned: they are
+//    built from centroids sorted once per axis, by an exact SAH sweep over every distinct centroid.
+//    Subsets are bit masks over at most 16 records, so nothing moves in memory. Greedy choices are
+//    only locally best, so where the exact choice differs from the one 16 bins would make, that
+//    subtree is built both ways and the cheaper kept: never a worse SAH than binning.
 // Centroids are kept doubled (min + max), which bins the same as (min + max) / 2.
 //
-// Two code paths build bit-identical trees: the portable one (scalar), and AVX-512 kernels for the
-// passes and the small subtrees, chosen at run time where the CPU has them. Both do the same float
-// operations in the same order; build_bvh_portable() lets the tests compare them.
+// Two code paths build bit-identical trees: the portable one (SSE2 or scalar), and AVX-512 kernels
+// for the passes and the small subtrees, chosen at run time where the CPU has them. Both do the
+// same float operations in the same order; build_bvh_portable() lets the tests compare them.
 // tests/unit/test_bvh.cpp (BuildRateOnAMillionTriangles) prints the rate.
 #include "bvh/bvh.h"
 
@@ -60,8 +63,25 @@
 #pragma clang fp contract(off)
 #endif
 
+// Helpers that GCC and Clang spell as builtins.
+#if defined(__GNUC__) || defined(__clang__)
+#define CLPT_BVH_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define CLPT_BVH_ALWAYS_INLINE inline
+#endif
+
 namespace clpt {
 namespace {
+
+inline uint32_t popcount(uint32_t x) {
+#if defined(__GNUC__) || defined(__clang__)
+  return static_cast<uint32_t>(__builtin_popcount(x));
+#else
+  uint32_t c = 0;
+  for (; x; x &= x - 1) ++c;
+  return c;
+#endif
+}
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kMaxBins = 64;     // BvhBuildSettings::bin_count is clamped to [2, 64]
@@ -130,16 +150,6 @@ void clear_bins(BinSet* s, int bins) {
   }
 }
 
-// Adds `r` (box, doubled centroid c) to a bin.
-inline void add_to_bin(BinRec* b, const Prim& r, const float* c) {
-  for (int k = 0; k < 3; ++k) {
-    b->lo[k] = mn(r.lo[k], b->lo[k]), b->nhi[k] = mn(r.nhi[k], b->nhi[k]);
-    b->clo[k] = mn(c[k], b->clo[k]), b->cnhi[k] = mn(-c[k], b->cnhi[k]);
-  }
-  const uint32_t n = count_of(*b) + 1;
-  std::memcpy(&b->lo[3], &n, 4);
-}
-
 // Maps doubled centroids to bins; binning and partition use exactly this arithmetic, so they agree.
 struct Grid {
   alignas(16) float origin[4] = {0, 0, 0, 0};
@@ -170,6 +180,7 @@ struct Grid {
     return !(coordinate(centroid2(p, axis), axis) >= split);
   }
 };
+
 // ---- 4-wide helpers for the sweep (lane 3 unused) ----
 #if CLPT_BVH_SSE
 struct V4 {
@@ -181,9 +192,15 @@ inline V4 vload3(const float* p) {
   return {_mm_and_ps(_mm_load_ps(p), _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1)))};
 }
 inline V4 v4(float s) { return {_mm_set1_ps(s)}; }
+inline void vstore(float* p, V4 a) { _mm_store_ps(p, a.m); }
 inline V4 vmin(V4 a, V4 b) { return {_mm_min_ps(a.m, b.m)}; }
+inline V4 vmax(V4 a, V4 b) { return {_mm_max_ps(a.m, b.m)}; }
 inline V4 vadd(V4 a, V4 b) { return {_mm_add_ps(a.m, b.m)}; }
+inline V4 vsub(V4 a, V4 b) { return {_mm_sub_ps(a.m, b.m)}; }
 inline V4 vmul(V4 a, V4 b) { return {_mm_mul_ps(a.m, b.m)}; }
+inline V4 vneg(V4 a) { return {_mm_xor_ps(a.m, _mm_set1_ps(-0.0f))}; }
+// Truncates lanes 0–2 (in [0, bins − 1]) to bin indices.
+inline void vbins(V4 a, int out[4]) { _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_cvttps_epi32(a.m)); }
 inline float lane(V4 a, int i) {
   alignas(16) float f[4];
   _mm_store_ps(f, a.m);
@@ -209,6 +226,11 @@ struct V4 {
 };
 inline V4 vload(const float* p) { return {{p[0], p[1], p[2], p[3]}}; }
 inline V4 vload3(const float* p) { return {{p[0], p[1], p[2], 0.0f}}; }
+inline void vstore(float* p, V4 a) { std::memcpy(p, a.f, sizeof a.f); }
+inline V4 vneg(V4 a) { return {{-a.f[0], -a.f[1], -a.f[2], -a.f[3]}}; }
+inline void vbins(V4 a, int out[4]) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<int>(a.f[i]);
+}
 inline V4 v4(float s) { return {{s, s, s, s}}; }
 #define CLPT_V4_OP(name, expr)                   \
   inline V4 name(V4 a, V4 b) {                   \
@@ -217,7 +239,9 @@ inline V4 v4(float s) { return {{s, s, s, s}}; }
     return r;                                    \
   }
 CLPT_V4_OP(vmin, a.f[i] < b.f[i] ? a.f[i] : b.f[i])
+CLPT_V4_OP(vmax, a.f[i] > b.f[i] ? a.f[i] : b.f[i])
 CLPT_V4_OP(vadd, a.f[i] + b.f[i])
+CLPT_V4_OP(vsub, a.f[i] - b.f[i])
 CLPT_V4_OP(vmul, a.f[i] * b.f[i])
 // Masks as 1.0f / 0.0f (only vsel reads them).
 CLPT_V4_OP(vlt, a.f[i] < b.f[i] ? 1.0f : 0.0f)
@@ -262,8 +286,7 @@ struct Sweep {
 // the part of the SAH that varies between candidates; +inf where a side is empty (so unusable
 // axes, all in bin 0, never win). Ties keep the lower bin, then the lower axis. Always inlined:
 // each code path's wrapper compiles it for its own instruction set (the arithmetic is the same).
-template <int kUnused = 0>
-inline __attribute__((always_inline)) Sweep sweep_bins(const BinSet& b, int bins, const Grid& grid) {
+CLPT_BVH_ALWAYS_INLINE Sweep sweep_bins(const BinSet& b, int bins, const Grid& grid) {
   alignas(16) uint32_t count[kMaxBins][4];
   for (int i = 0; i < bins; ++i) {
     for (int a = 0; a < 3; ++a) count[i][a] = count_of(b.rec[i][a]);
@@ -315,18 +338,52 @@ inline __attribute__((always_inline)) Sweep sweep_bins(const BinSet& b, int bins
   }
   return s;
 }
+
+// ---- Portable binning, four lanes at a time ----
+// The centroid grid of one side as vectors; lanes 3 stay 0 (lane 3 of a record's lo is its index,
+// masked off so that it never enters arithmetic as a denormal).
+struct GridV4 {
+  V4 origin, scale, max_bin;
+  explicit GridV4(const Grid& g) : origin(vload(g.origin)), scale(vload(g.scale)), max_bin(v4(g.max_bin)) {}
+  // Grid::bin for the three axes at once (the same operations).
+  void bins(V4 c, int out[4]) const {
+    vbins(vmin(vmax(vmul(vsub(c, origin), scale), v4(0.0f)), max_bin), out);
+  }
+};
+
+// Adds a record (lo with lane 3 masked, nhi, doubled centroid c) to its bins b[0..2]; counts go to
+// a separate array and are written into the bins by finish_counts().
+inline void add_to_bins(BinSet* set, uint32_t (*count)[4], const int* b, V4 lo, V4 nhi, V4 c) {
+  const V4 nc = vneg(c);
+  for (int a = 0; a < 3; ++a) {
+    BinRec& r = set->rec[b[a]][a];
+    vstore(r.lo, vmin(lo, vload(r.lo)));
+    vstore(r.nhi, vmin(nhi, vload(r.nhi)));
+    vstore(r.clo, vmin(c, vload(r.clo)));
+    vstore(r.cnhi, vmin(nc, vload(r.cnhi)));
+    count[b[a]][a]++;
+  }
+}
+inline void finish_counts(BinSet* set, const uint32_t (*count)[4], int bins) {
+  for (int i = 0; i < bins; ++i) {
+    for (int a = 0; a < 3; ++a) std::memcpy(&set->rec[i][a].lo[3], &count[i][a], 4);
+  }
+}
+
 // ---- Small subtrees: an exact sweep over sorted centroids ----
 // A node of a small subtree is a mask over its ≤ 16 records (bit i = record i of the subtree). The
 // candidates along an axis are the planes between consecutive distinct centroids; the cost is the
 // binned sweep's A_L·N_L + A_R·N_R. Ties keep the lower candidate, then the lower axis.
 // The same sweep also finds the split that binning would choose (candidates restricted to the bin
-// boundaries of the node's own centroid grid): greedy choices are only locally best, so a small
-// subtree is built both ways wherever the two choices differ, and the cheaper kept.
+// boundaries of the node's own centroid grid, as decide() would build it): greedy choices are only
+// locally best, so a small subtree is built both ways wherever the two choices differ, and the
+// cheaper kept.
 struct SmallSplit {
   bool found = false;
   float cost = kInf;
   uint32_t left = 0;  // mask of the left child
   Bounds lbox, rbox;
+  bool on_boundary = false;  // (exact) the split is also a bin boundary of the node's grid
 };
 
 // The portable solver; the AVX-512 one below computes the same values 16 lanes at a time.
@@ -343,12 +400,14 @@ class SmallPortable {
         nan_[a][i] = c != c;
       }
     }
-    // Sorted by (key, record): insertion sort, n ≤ 16.
+    // Sorted by (key, record) through ranks, branch-free (the comparisons are unpredictable).
     for (int a = 0; a < 3; ++a) {
       for (uint32_t i = 0; i < n; ++i) {
-        uint32_t j = i;
-        for (; j > 0 && key_[a][order_[a][j - 1]] > key_[a][i]; --j) order_[a][j] = order_[a][j - 1];
-        order_[a][j] = static_cast<uint8_t>(i);
+        uint32_t rank = 0;
+        for (uint32_t j = 0; j < n; ++j) {
+          rank += (key_[a][j] < key_[a][i]) | ((key_[a][j] == key_[a][i]) & (j < i));
+        }
+        order_[a][rank] = static_cast<uint8_t>(i);
       }
     }
   }
@@ -356,43 +415,44 @@ class SmallPortable {
   // The best exact split into `exact` and the best binned one into `binned` (either may be null).
   void evaluate(uint32_t mask, uint32_t n, SmallSplit* exact, SmallSplit* binned) const {
     for (int a = 0; a < 3; ++a) {
-      uint8_t q[kSmall];
+      uint8_t q[kSmall + 1];
       uint32_t m = 0;
-      for (uint32_t r = 0; r < n_; ++r) {
-        if (mask >> order_[a][r] & 1u) q[m++] = order_[a][r];
-      }
+      for (uint32_t r = 0; r < n_; ++r) q[m] = order_[a][r], m += mask >> order_[a][r] & 1u;
       Bounds suffix[kSmall];
-      Bounds acc;
+      Box4 acc;
       for (uint32_t k = n; k-- > 0;) {
-        acc.grow(rec_[q[k]].lo, rec_[q[k]].nhi);
-        suffix[k] = acc;
+        acc.lo = vmin(vload3(rec_[q[k]].lo), acc.lo), acc.nhi = vmin(vload(rec_[q[k]].nhi), acc.nhi);
+        vstore(suffix[k].lo, acc.lo), vstore(suffix[k].nhi, acc.nhi);
       }
       // The node's grid along a, as decide() would build it: centroid bounds without NaNs.
-      float lo = kInf, nhi = kInf;
-      for (uint32_t k = 0; k < n; ++k) {
-        if (!nan_[a][q[k]]) lo = mn(key_[a][q[k]], lo), nhi = mn(-key_[a][q[k]], nhi);
+      int bin[kSmall];
+      if (binned) {
+        float lo = kInf, nhi = kInf;
+        for (uint32_t k = 0; k < n; ++k) {
+          if (!nan_[a][q[k]]) lo = mn(key_[a][q[k]], lo), nhi = mn(-key_[a][q[k]], nhi);
+        }
+        const float e = -nhi - lo;
+        const bool usable = e > 0.0f && e < kInf;
+        const float scale = usable ? static_cast<float>(bins_) / e : 0.0f, max_bin = static_cast<float>(bins_ - 1);
+        for (uint32_t k = 0; k < n; ++k) {
+          float t = (key_[a][q[k]] - lo) * scale;
+          t = t > 0.0f ? t : 0.0f;
+          bin[k] = usable ? static_cast<int>(mn(t, max_bin)) : 0;
+        }
       }
-      const float e = -nhi - lo;
-      const bool usable = e > 0.0f && e < kInf;
-      const float scale = usable ? static_cast<float>(bins_) / e : 0.0f, max_bin = static_cast<float>(bins_ - 1);
-      auto bin = [&](float c) {
-        float t = (c - lo) * scale;
-        t = t > 0.0f ? t : 0.0f;
-        return static_cast<int>(mn(t, max_bin));
-      };
-      acc = Bounds();
+      acc = Box4();
       float best[2] = {kInf, kInf};
       uint32_t best_k[2] = {0, 0};
       Bounds best_left[2];
       for (uint32_t k = 1; k < n; ++k) {
-        acc.grow(rec_[q[k - 1]].lo, rec_[q[k - 1]].nhi);
+        acc.lo = vmin(vload3(rec_[q[k - 1]].lo), acc.lo), acc.nhi = vmin(vload(rec_[q[k - 1]].nhi), acc.nhi);
         if (!(key_[a][q[k - 1]] < key_[a][q[k]])) continue;  // no plane between equal centroids
-        const float cost = half_area(acc) * static_cast<float>(k) +
+        Bounds left;
+        vstore(left.lo, acc.lo), vstore(left.nhi, acc.nhi);
+        const float cost = half_area(left) * static_cast<float>(k) +
                            half_area(suffix[k]) * (static_cast<float>(n) - static_cast<float>(k));
-        if (cost < best[0]) best[0] = cost, best_k[0] = k, best_left[0] = acc;
-        if (usable && bin(key_[a][q[k - 1]]) < bin(key_[a][q[k]]) && cost < best[1]) {
-          best[1] = cost, best_k[1] = k, best_left[1] = acc;
-        }
+        if (cost < best[0]) best[0] = cost, best_k[0] = k, best_left[0] = left;
+        if (binned && bin[k - 1] < bin[k] && cost < best[1]) best[1] = cost, best_k[1] = k, best_left[1] = left;
       }
       SmallSplit* out[2] = {exact, binned};
       for (int w = 0; w < 2; ++w) {
@@ -417,9 +477,9 @@ class SmallPortable {
 
   // Original indices of the records in mask, in record order.
   void indices(uint32_t mask, uint32_t* out) const {
-    for (uint32_t i = 0; i < n_; ++i) {
-      if (mask >> i & 1u) *out++ = prim_index(rec_[i]);
-    }
+    uint32_t packed[kSmall + 1], m = 0;
+    for (uint32_t i = 0; i < n_; ++i) packed[m] = prim_index(rec_[i]), m += mask >> i & 1u;
+    std::memcpy(out, packed, m * sizeof(uint32_t));
   }
 
  private:
@@ -437,82 +497,6 @@ struct ChildBins {
   const Grid* grid[2];
   BinSet* set[2];
 };
-
-// ---- Partition ----
-// Moves the records that go left (bin < split along the split axis) to the front of p[0, n) and
-// returns their number. Block scheme (shared by both code paths, so they move records alike):
-// scan 32 records at each end, then swap the misplaced pairs. Each record is loaded once by a scan
-// (which also bins it into its child's bins) and about half move once; a one-ended (Lomuto)
-// partition loads every record twice and stores it twice. The last < 96 records are finished by a
-// Lomuto pass over their known sides. `scan(first, count, end)` returns the left bits of
-// records first[0, count) (count ≤ 32); `end` (0 left, 1 right, 2 middle) tells which end it is.
-constexpr uint32_t kBlock = 32;
-
-inline void swap_prims(Prim* a, Prim* b) {
-  Prim t;
-  std::memcpy(&t, a, sizeof(Prim));
-  std::memcpy(a, b, sizeof(Prim));
-  std::memcpy(b, &t, sizeof(Prim));
-}
-
-// The top levels stream tens of MB from two ends; the block two ahead is fetched while one is
-// scanned (measured: scans otherwise wait on a third of their loads).
-inline void prefetch_block(const Prim* b) {
-#if defined(__GNUC__) || defined(__clang__)
-  for (uint32_t k = 0; k < kBlock; k += 2) __builtin_prefetch(b + k);
-#else
-  (void)b;
-#endif
-}
-
-template <class Scan>
-uint32_t block_partition(Prim* p, uint32_t n, Scan&& scan) {
-  const bool far = n >= 8192;  // below that the node's records are in the L1/L2 cache
-  uint32_t l = 0, r = n;           // [0, l) went left, [r, n) right
-  uint32_t pend_l = 0, pend_r = 0;  // misplaced records of the scanned blocks at l and at r − 32
-  bool at_l = false, at_r = false;  // whether those blocks are scanned
-  for (;;) {
-    if (!at_l) {
-      if (r - (at_r ? kBlock : 0) - l < kBlock) break;
-      if (far && r - l >= 6 * kBlock) prefetch_block(p + l + 2 * kBlock);
-      pend_l = ~scan(p + l, kBlock, 0);  // records going right
-      at_l = true;
-    }
-    if (!at_r) {
-      if (r - (l + kBlock) < kBlock) break;
-      if (far && r - l >= 6 * kBlock) prefetch_block(p + r - 3 * kBlock);
-      pend_r = scan(p + r - kBlock, kBlock, 1);  // records going left
-      at_r = true;
-    }
-    Prim* lb = p + l;
-    Prim* rb = p + r - kBlock;
-    while (pend_l && pend_r) {
-      swap_prims(lb + __builtin_ctz(pend_l), rb + __builtin_ctz(pend_r));
-      pend_l &= pend_l - 1, pend_r &= pend_r - 1;
-    }
-    if (!pend_l) l += kBlock, at_l = false;
-    if (!pend_r) r -= kBlock, at_r = false;
-  }
-  // ---- [l, r): a scanned block at either end (at_l, at_r), unscanned records between ----
-  uint8_t left[3 * kBlock];
-  const uint32_t m = r - l;
-  const uint32_t ul = at_l ? kBlock : 0, ur = m - (at_r ? kBlock : 0);
-  for (uint32_t k = 0; k < ul; ++k) left[k] = !(pend_l >> k & 1u);
-  for (uint32_t k = ur; k < m; ++k) left[k] = pend_r >> (k - ur) & 1u;
-  for (uint32_t k = ul; k < ur; k += kBlock) {
-    const uint32_t count = std::min(kBlock, ur - k);
-    const uint32_t bits = scan(p + l + k, count, 2);
-    for (uint32_t j = 0; j < count; ++j) left[k + j] = bits >> j & 1u;
-  }
-  uint32_t w = 0;
-  for (uint32_t k = 0; k < m; ++k) {
-    if (left[k]) {
-      if (w != k) swap_prims(p + l + w, p + l + k);
-      ++w;
-    }
-  }
-  return l + w;
-}
 
 // Converts the input boxes to records and returns their bounds and centroid bounds. NaN boxes
 // become empty boxes (centroid 0), so they bound nothing; + 0.0f makes zeros +0, so −max holds −0
@@ -544,36 +528,83 @@ struct Portable {
 
   static Sweep sweep(const BinSet& b, int bins, const Grid& g) { return sweep_bins(b, bins, g); }
 
-  static void bin(const Prim* p, uint32_t n, const Grid& g, BinSet* out, int bins) {
-    clear_bins(out, bins);
-    for (uint32_t i = 0; i < n; ++i) {
-      float c[3];
-      for (int a = 0; a < 3; ++a) c[a] = centroid2(p[i], a);
-      for (int a = 0; a < 3; ++a) add_to_bin(&out->rec[g.bin(c[a], a)][a], p[i], c);
-    }
+  // The passes bin in batches: bin indices of the whole batch first, then the bin updates. An update
+  // whose address comes from the record just loaded would run ahead of an earlier update of the
+  // same bin (common in meshes) and the CPU would replay it (see the AVX-512 kernels).
+  static constexpr uint32_t kBatch = 32;
+  // Large nodes stream from beyond the L2 cache: the batch after next is fetched ahead (the hint
+  // may point past the records, which is harmless for a prefetch).
+  static void prefetch(const Prim* a, const Prim* b) {
+#if defined(__GNUC__) || defined(__clang__)
+    for (uint32_t k = 0; k < kBatch; k += 2) __builtin_prefetch(a + k), __builtin_prefetch(b + k);
+#else
+    (void)a, (void)b;
+#endif
   }
 
-  // Partition (see block_partition) with, given `children`, each record binned into its side's bins.
+  static void bin(const Prim* p, uint32_t n, const Grid& g, BinSet* out, int bins) {
+    clear_bins(out, bins);
+    uint32_t count[kMaxBins][4] = {};
+    const GridV4 gv(g);
+    int idx[kBatch][4];
+    for (uint32_t i = 0; i < n; i += kBatch) {
+      const uint32_t m = std::min(kBatch, n - i);
+      for (uint32_t j = 0; j < m; ++j) {
+        const V4 lo = vload3(p[i + j].lo), nhi = vload(p[i + j].nhi);
+        gv.bins(vsub(lo, nhi), idx[j]);
+      }
+      for (uint32_t j = 0; j < m; ++j) {
+        const V4 lo = vload3(p[i + j].lo), nhi = vload(p[i + j].nhi);
+        add_to_bins(out, count, idx[j], lo, nhi, vsub(lo, nhi));
+      }
+    }
+    finish_counts(out, count, bins);
+  }
+
+  // Moves the records that go left (bin < split along axis) to the front; returns their number.
+  // Branchless Lomuto: each record is swapped with the first right one, and the boundary advances
+  // if it went left. With `children`, each record is also binned into its side's bins.
   static uint32_t partition(Prim* p, uint32_t n, const Grid& g, int axis, int split,
                             const ChildBins* children, int bins) {
     const float at = static_cast<float>(split);
-    if (children) clear_bins(children->set[0], bins), clear_bins(children->set[1], bins);
-    return block_partition(p, n, [&](const Prim* first, uint32_t count, int) {
-      uint32_t bits = 0;
-      for (uint32_t j = 0; j < count; ++j) {
-        const Prim& x = first[j];
+    uint32_t l = 0;
+    if (!children) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const Prim x = p[i];
         const uint32_t left = g.left(x, axis, at);
-        bits |= left << j;
-        if (!children) continue;
-        const int side = left ? 0 : 1;
-        float c[3];
-        for (int a = 0; a < 3; ++a) c[a] = centroid2(x, a);
-        for (int a = 0; a < 3; ++a) {
-          add_to_bin(&children->set[side]->rec[children->grid[side]->bin(c[a], a)][a], x, c);
-        }
+        p[i] = p[l];
+        p[l] = x;
+        l += left;
       }
-      return bits;
-    });
+      return l;
+    }
+    clear_bins(children->set[0], bins), clear_bins(children->set[1], bins);
+    uint32_t count[2][kMaxBins][4] = {};
+    const GridV4 gv[2] = {GridV4(*children->grid[0]), GridV4(*children->grid[1])};
+    int idx[kBatch][4];
+    uint32_t side[kBatch];
+    for (uint32_t i = 0; i < n; i += kBatch) {
+      const uint32_t m = std::min(kBatch, n - i);
+      if (n >= 4096) prefetch(p + i + 2 * kBatch, p + l + 2 * kBatch);
+      for (uint32_t j = 0; j < m; ++j) {
+        const Prim& x = p[i + j];
+        side[j] = g.left(x, axis, at) ? 0 : 1;
+        const V4 lo = vload3(x.lo), nhi = vload(x.nhi);
+        gv[side[j]].bins(vsub(lo, nhi), idx[j]);
+      }
+      for (uint32_t j = 0; j < m; ++j) {
+        const V4 lo = vload3(p[i + j].lo), nhi = vload(p[i + j].nhi);
+        add_to_bins(children->set[side[j]], count[side[j]], idx[j], lo, nhi, vsub(lo, nhi));
+      }
+      for (uint32_t j = 0; j < m; ++j) {
+        const Prim x = p[i + j];
+        p[i + j] = p[l];
+        p[l] = x;
+        l += 1 - side[j];
+      }
+    }
+    finish_counts(children->set[0], count[0], bins), finish_counts(children->set[1], count[1], bins);
+    return l;
   }
 };
 
@@ -660,7 +691,17 @@ class SmallAvx512 {
   }
 
   // The best exact split into `exact` and the best binned one into `binned` (either may be null).
+  // When the exact split lies on a bin boundary it is also the binned one (the minimum over a
+  // superset, with the same tie rules), so the binned search runs only where it does not.
   void evaluate(uint32_t mask, uint32_t n, SmallSplit* exact, SmallSplit* binned) const {
+    if (exact && binned) {
+      evaluate(mask, n, exact, nullptr);
+      if (exact->found && exact->on_boundary) {
+        *binned = *exact;
+        return;
+      }
+      exact = nullptr;
+    }
     if (n <= 8) {
       evaluate8(mask, n, exact, binned);
     } else {
@@ -793,6 +834,7 @@ class SmallAvx512 {
       better[0] = pick(cost, distinct, exact, &best[0], &k[0]);
       better[1] = binned && pick(cost, distinct & bin_boundaries(mask, n, a, ks, prev), binned, &best[1], &k[1]);
       if (!better[0] && !better[1]) continue;
+      if (better[0]) exact->on_boundary = bin_boundaries(mask, n, a, ks, prev) >> k[0] & 1u;
       for (int c = 0; c < 6; ++c) _mm512_store_ps(s_best[c], s[c]);
       alignas(64) float kv[16];
       _mm512_store_ps(kv, ks);
@@ -860,6 +902,7 @@ class SmallAvx512 {
       better[0] = pick(cost, distinct, exact, &best[0], &k[0]);
       better[1] = binned && pick(cost, distinct & bin_boundaries(mask, n, a, ks, prev), binned, &best[1], &k[1]);
       if (!better[0] && !better[1]) continue;
+      if (better[0]) exact->on_boundary = bin_boundaries(mask, n, a, ks, prev) >> k[0] & 1u;
       for (int c = 0; c < 6; ++c) _mm512_store_ps(pre[c], l[c]), _mm512_store_ps(suf[c], r[c]);
       _mm512_store_ps(keys, ks);
       for (int w = 0; w < 2; ++w) {
@@ -1069,10 +1112,16 @@ struct Avx512 {
     Stash st;
     Runs runs;
     __m512i prev = _mm512_set1_epi32(-1);
+    const bool far = n >= 4096;  // larger ranges stream from beyond the L2 cache
     uint32_t i = 0;
     while (i + 4 <= n) {
       const int batch = static_cast<int>(std::min<uint32_t>(kBatch, (n - i) & ~3u));
       int repeated = 0;
+      if (far) {
+        for (int k = 0; k < kBatch; k += 2) {
+          _mm_prefetch(reinterpret_cast<const char*>(p + i + 2 * kBatch + k), _MM_HINT_T0);
+        }
+      }
       for (int q = 0; q < batch; q += 4) {
         const __m512 x01 = _mm512_loadu_ps(p[i + q].lo), x23 = _mm512_loadu_ps(p[i + q + 2].lo);
         const __m512 c = centroids(x01, x23);
@@ -1090,23 +1139,16 @@ struct Avx512 {
   static uint32_t partition(Prim* p, uint32_t n, const Grid& g, int axis, int split,
                             const ChildBins* children, int bins) {
     const float at = static_cast<float>(split);
-    const __m512 po = quads(g.origin), ps = quads(g.scale), at16 = _mm512_set1_ps(at);
-    const __m512i axis_lane = _mm512_set1_epi32(axis);
-    // Left bits of four records, one per record (bit 4r + axis of the lane mask).
-    auto left4 = [&](__m512 c) {
-      const __m512 t = _mm512_permutevar_ps(_mm512_mul_ps(_mm512_sub_ps(c, po), ps), axis_lane);
-      return _mm512_cmp_ps_mask(t, at16, _CMP_NGE_UQ);
-    };
-    auto bits_of = [](__mmask16 left, int q) { return _pext_u32(left, 0x1111u) << q; };
+    uint32_t l = 0;
     if (!children) {
-      return block_partition(p, n, [&](const Prim* first, uint32_t count, int) {
-        uint32_t bits = 0, q = 0;
-        for (; q + 4 <= count; q += 4) {
-          bits |= bits_of(left4(centroids(_mm512_loadu_ps(first[q].lo), _mm512_loadu_ps(first[q + 2].lo))), static_cast<int>(q));
-        }
-        for (; q < count; ++q) bits |= static_cast<uint32_t>(g.left(first[q], axis, at)) << q;
-        return bits;
-      });
+      for (uint32_t i = 0; i < n; ++i) {
+        const __m256 x = _mm256_load_ps(p[i].lo);
+        const uint32_t left = g.left(p[i], axis, at);
+        _mm256_store_ps(p[i].lo, _mm256_load_ps(p[l].lo));
+        _mm256_store_ps(p[l].lo, x);
+        l += left;
+      }
+      return l;
     }
     clear(children->set[0], bins);
     clear(children->set[1], bins);
@@ -1114,37 +1156,62 @@ struct Avx512 {
     const uint32_t right_base = static_cast<uint32_t>(reinterpret_cast<char*>(children->set[1]) - b);
     const Grid& gl = *children->grid[0];
     const Grid& gr = *children->grid[1];
+    const __m512 po = quads(g.origin), ps = quads(g.scale), at16 = _mm512_set1_ps(at);
+    const __m512i axis_lane = _mm512_set1_epi32(axis);
     const __m512 ol = quads(gl.origin), sl = quads(gl.scale), ml = _mm512_set1_ps(gl.max_bin);
     const __m512 orr = quads(gr.origin), sr = quads(gr.scale), mr = _mm512_set1_ps(gr.max_bin);
     const __m512i bl = lane_base(0), br = lane_base(right_base);
     Stash st;
-    Runs runs[3];  // per end of the partition (and its middle)
-    __m512i prev[3] = {_mm512_set1_epi32(-1), _mm512_set1_epi32(-1), _mm512_set1_epi32(-1)};
-    const uint32_t l = block_partition(p, n, [&](const Prim* first, uint32_t count, int end) {
-      uint32_t bits = 0;
-      int repeated = 0, q = 0;
-      const int quads4 = static_cast<int>(count & ~3u);
-      for (; q < quads4; q += 4) {
-        const __m512 x01 = _mm512_loadu_ps(first[q].lo), x23 = _mm512_loadu_ps(first[q + 2].lo);
+    Runs runs;
+    __m512i prev = _mm512_set1_epi32(-1);
+    char* pl = reinterpret_cast<char*>(p);  // the first record that went right: p[l]
+    // Larger nodes stream from beyond the L2 cache: the batch after next is fetched ahead, at both
+    // ends of the Lomuto swap (the hints may point past the records, harmless for a prefetch).
+    const bool far = n >= 4096;
+    uint32_t i = 0;
+    while (i + 4 <= n) {
+      const int batch = static_cast<int>(std::min<uint32_t>(kBatch, (n - i) & ~3u));
+      int repeated = 0;
+      if (far) {
+        for (int k = 0; k < kBatch; k += 2) {
+          _mm_prefetch(reinterpret_cast<const char*>(p + i + 2 * kBatch + k), _MM_HINT_T0);
+          _mm_prefetch(pl + (2 * kBatch + k) * sizeof(Prim), _MM_HINT_T0);
+        }
+      }
+      for (int q = 0; q < batch; q += 4) {
+        Prim* src = p + i + q;
+        const __m512 x01 = _mm512_loadu_ps(src[0].lo), x23 = _mm512_loadu_ps(src[2].lo);
         const __m512 c = centroids(x01, x23);
-        const __mmask16 left = left4(c);
-        bits |= bits_of(left, q);
+        const __m512 t = _mm512_permutevar_ps(_mm512_mul_ps(_mm512_sub_ps(c, po), ps), axis_lane);
+        const __mmask16 left = _mm512_cmp_ps_mask(t, at16, _CMP_NGE_UQ);
         repeated += repeats(stash4(&st, q, x01, x23, c, _mm512_mask_blend_ps(left, orr, ol),
                                    _mm512_mask_blend_ps(left, sr, sl), _mm512_mask_blend_ps(left, mr, ml),
                                    _mm512_mask_blend_epi32(left, br, bl)),
-                            &prev[end]);
+                            &prev);
+        const uint32_t bits = static_cast<uint32_t>(left) << 5;
+        const __m256 x[4] = {_mm512_castps512_ps256(x01), _mm512_extractf32x8_ps(x01, 1),
+                             _mm512_castps512_ps256(x23), _mm512_extractf32x8_ps(x23, 1)};
+        for (int r = 0; r < 4; ++r) {
+          _mm256_store_ps(src[r].lo, _mm256_load_ps(reinterpret_cast<const float*>(pl)));
+          _mm256_store_ps(reinterpret_cast<float*>(pl), x[r]);
+          pl += (bits >> (4 * r)) & 32u;
+        }
       }
-      update(b, st, q, repeated, &runs[end]);
-      int tail = 0;
-      for (; q < static_cast<int>(count); ++q) {
-        const uint32_t left = g.left(first[q], axis, at);
-        bits |= left << q;
-        stash1(&st, tail++, first[q], left ? gl : gr, left ? 0u : right_base);
-      }
-      scatter(b, st, tail);
-      return bits;
-    });
-    for (Runs& r : runs) finish_runs(b, &r);
+      update(b, st, batch, repeated, &runs);
+      i += static_cast<uint32_t>(batch);
+    }
+    finish_runs(b, &runs);
+    l = static_cast<uint32_t>((pl - reinterpret_cast<char*>(p)) / sizeof(Prim));
+    int q = 0;
+    for (; i < n; ++i) {
+      const Prim x = p[i];
+      const uint32_t left = g.left(x, axis, at);
+      stash1(&st, q++, x, left ? gl : gr, left ? 0u : right_base);
+      p[i] = p[l];
+      p[l] = x;
+      l += left;
+    }
+    scatter(b, st, q);
     return l;
   }
 };
@@ -1194,34 +1261,46 @@ class Builder {
         prims_(prims),
         out_(out) {}
 
-  BvhChild build_root(const Range& r) { return build(r, decide(r, 0, Grid(r.cbox, bins_), nullptr), 0); }
+  // Returns the root's slot: a leaf, or node 0.
+  BvhChild build_root(const Range& r) {
+    build(r, decide(r, 0, Grid(r.cbox, bins_), nullptr), 0, Dest{kRootSlot, 0});
+    return root_slot_;
+  }
 
   double sah() const { return sah_; }
 
-  static BvhChild make_slot(const Bounds& b, uint32_t index, uint32_t count) {
-    BvhChild c;
+  static void set_slot(BvhChild* c, const Bounds& b, uint32_t index, uint32_t count) {
     if (!(b.lo[0] <= -b.nhi[0] && b.lo[1] <= -b.nhi[1] && b.lo[2] <= -b.nhi[2])) {
       // Empty box: the canonical inverted box of layout.h, which no ray enters.
-      c.min_x = c.min_y = c.min_z = 1e30f;
-      c.max_x = c.max_y = c.max_z = -1e30f;
+      c->min_x = c->min_y = c->min_z = 1e30f;
+      c->max_x = c->max_y = c->max_z = -1e30f;
     } else {
-      c.min_x = b.lo[0], c.min_y = b.lo[1], c.min_z = b.lo[2];
-      c.max_x = -b.nhi[0], c.max_y = -b.nhi[1], c.max_z = -b.nhi[2];
+      c->min_x = b.lo[0], c->min_y = b.lo[1], c->min_z = b.lo[2];
+      c->max_x = -b.nhi[0], c->max_y = -b.nhi[1], c->max_z = -b.nhi[2];
     }
-    c.index = index;
-    c.count = count;
-    return c;
+    c->index = index;
+    c->count = count;
   }
 
  private:
-  // Returns the child slot for r: a leaf, or an inner node built recursively.
-  BvhChild build(const Range& r, const Decision& d, uint32_t level) {
-    if (d.kind == Decision::kLeaf) return make_leaf(r);
+  // Where a subtree's slot goes: child k of a node, or the root slot. Slots are written in place
+  // (not returned by value: copying a just-written slot stalls on its stores) and addressed by
+  // index, as the node array may grow during the subtree's recursion.
+  static constexpr uint32_t kRootSlot = ~0u;
+  struct Dest {
+    uint32_t node;
+    int k;
+  };
+  BvhChild* slot(Dest d) { return d.node == kRootSlot ? &root_slot_ : &out_->nodes[d.node].child[d.k]; }
+
+  // Writes the slot for r into dst: a leaf, or an inner node built recursively.
+  void build(const Range& r, const Decision& d, uint32_t level, Dest dst) {
+    if (d.kind == Decision::kLeaf) return make_leaf(r, dst);
     if (d.kind == Decision::kSmall) {
       const uint32_t n = r.end - r.begin;
       small_.init(prims_ + r.begin, n, bins_);
       small_pos_ = r.begin;
-      return small_node((1u << n) - 1u, n, r.box, level, SmallMode::kBoth);
+      return small_node((1u << n) - 1u, n, r.box, level, SmallMode::kBoth, dst);
     }
     const uint32_t node = new_node(r.box, level);
     Range left, right;
@@ -1244,11 +1323,9 @@ class Builder {
       dl = decide(left, level + 1, Grid(left.cbox, bins_), nullptr);
       dr = decide(right, level + 1, Grid(right.cbox, bins_), nullptr);
     }
-    const BvhChild c0 = build(left, dl, level + 1);
-    const BvhChild c1 = build(right, dr, level + 1);
-    out_->nodes[node].child[0] = c0;
-    out_->nodes[node].child[1] = c1;
-    return make_slot(r.box, node, 0);
+    build(left, dl, level + 1, Dest{node, 0});
+    build(right, dr, level + 1, Dest{node, 1});
+    set_slot(slot(dst), r.box, node, 0);
   }
 
   uint32_t new_node(const Bounds& box, uint32_t level) {
@@ -1259,11 +1336,11 @@ class Builder {
     return node;
   }
 
-  BvhChild make_leaf(const Range& r) {
+  void make_leaf(const Range& r, Dest dst) {
     for (uint32_t i = r.begin; i < r.end; ++i) out_->triangle_order[i] = prim_index(prims_[i]);
     out_->leaf_count++;
     sah_ += static_cast<double>(tri_) * (r.end - r.begin) * half_area(r.box);
-    return make_slot(r.box, r.begin, r.end - r.begin);
+    set_slot(slot(dst), r.box, r.begin, r.end - r.begin);
   }
 
   // Every inner node of a small subtree stays within max_depth (each split removes ≥ 1 record).
@@ -1328,13 +1405,12 @@ class Builder {
     Bounds lbox, rbox;
   };
 
-  BvhChild small_leaf(uint32_t mask, uint32_t n, const Bounds& box) {
+  void small_leaf(uint32_t mask, uint32_t n, const Bounds& box, Dest dst) {
     small_.indices(mask, out_->triangle_order.data() + small_pos_);
     out_->leaf_count++;
     sah_ += static_cast<double>(tri_) * n * half_area(box);
-    const BvhChild c = make_slot(box, small_pos_, n);
+    set_slot(slot(dst), box, small_pos_, n);
     small_pos_ += n;
-    return c;
   }
 
   // What a split search leads to: SAH termination as in decide(), halves where nothing splits.
@@ -1361,35 +1437,34 @@ class Builder {
     return c;
   }
 
-  BvhChild small_apply(const SmallChoice& c, uint32_t mask, uint32_t n, const Bounds& box, uint32_t level,
-                       SmallMode mode) {
-    if (c.leaf) return small_leaf(mask, n, box);
+  void small_apply(const SmallChoice& c, uint32_t mask, uint32_t n, const Bounds& box, uint32_t level,
+                   SmallMode mode, Dest dst) {
+    if (c.leaf) return small_leaf(mask, n, box, dst);
     const uint32_t node = new_node(box, level);
-    const uint32_t nl = static_cast<uint32_t>(__builtin_popcount(c.left));
-    const BvhChild c0 = small_node(c.left, nl, c.lbox, level + 1, mode);
-    const BvhChild c1 = small_node(mask & ~c.left, n - nl, c.rbox, level + 1, mode);
-    out_->nodes[node].child[0] = c0;
-    out_->nodes[node].child[1] = c1;
-    return make_slot(box, node, 0);
+    const uint32_t nl = popcount(c.left);
+    small_node(c.left, nl, c.lbox, level + 1, mode, Dest{node, 0});
+    small_node(mask & ~c.left, n - nl, c.rbox, level + 1, mode, Dest{node, 1});
+    set_slot(slot(dst), box, node, 0);
   }
 
-  BvhChild small_node(uint32_t mask, uint32_t n, const Bounds& box, uint32_t level, SmallMode mode) {
-    if (n <= leaf_max_) return small_leaf(mask, n, box);
+  void small_node(uint32_t mask, uint32_t n, const Bounds& box, uint32_t level, SmallMode mode, Dest dst) {
+    if (n <= leaf_max_) return small_leaf(mask, n, box, dst);
     SmallSplit exact, binned;
     small_.evaluate(mask, n, mode != SmallMode::kBinned ? &exact : nullptr,
                     mode != SmallMode::kExact ? &binned : nullptr);
     if (mode != SmallMode::kBoth) {
       return small_apply(small_choice(mode == SmallMode::kExact ? exact : binned, mask, n, box), mask, n, box,
-                         level, mode);
+                         level, mode, dst);
     }
     const SmallChoice ce = small_choice(exact, mask, n, box), cb = small_choice(binned, mask, n, box);
-    if (ce.leaf == cb.leaf && (ce.leaf || ce.left == cb.left)) return small_apply(ce, mask, n, box, level, mode);
+    if (ce.leaf == cb.leaf && (ce.leaf || ce.left == cb.left)) return small_apply(ce, mask, n, box, level, mode, dst);
 
     // ---- Diverged: the exact subtree, kept aside; then the binned one; the cheaper stays ----
     const size_t nodes0 = out_->nodes.size();
     const uint32_t leaves0 = out_->leaf_count, depth0 = out_->depth, pos0 = small_pos_;
     const double sah0 = sah_;
-    const BvhChild a = small_apply(ce, mask, n, box, level, SmallMode::kExact);
+    small_apply(ce, mask, n, box, level, SmallMode::kExact, dst);
+    const BvhChild a = *slot(dst);
     const size_t nodes_a = out_->nodes.size() - nodes0;
     BvhNode saved_nodes[kSmall];
     uint32_t saved_order[kSmall];
@@ -1399,13 +1474,13 @@ class Builder {
     const double sah_a = sah_;
     out_->nodes.resize(nodes0);
     out_->leaf_count = leaves0, out_->depth = depth0, small_pos_ = pos0, sah_ = sah0;
-    const BvhChild b = small_apply(cb, mask, n, box, level, SmallMode::kBinned);
-    if (sah_ <= sah_a) return b;  // ties: the binned subtree, which decide() would have built
+    small_apply(cb, mask, n, box, level, SmallMode::kBinned, dst);
+    if (sah_ <= sah_a) return;  // ties: the binned subtree, which decide() would have built
     out_->nodes.resize(nodes0);
     out_->nodes.insert(out_->nodes.end(), saved_nodes, saved_nodes + nodes_a);
     std::copy_n(saved_order, n, out_->triangle_order.begin() + pos0);
     out_->leaf_count = leaves_a, out_->depth = depth_a, small_pos_ = pos0 + n, sah_ = sah_a;
-    return a;
+    *slot(dst) = a;
   }
 
   // Object median along the widest centroid axis (in place), or simply halves the range when all
@@ -1453,13 +1528,15 @@ class Builder {
   BinSet scratch_;      // bins of a range without a binned parent (root, median halves)
   typename Isa::Small small_;
   uint32_t small_pos_ = 0;  // next triangle_order slot of the small subtree being built
+  BvhChild root_slot_{};
 };
 
 template <class Isa>
 Bvh build_with(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings) {
   Bvh bvh;
   const uint32_t n = static_cast<uint32_t>(triangle_bounds.size());
-  BvhChild empty = Builder<Isa>::make_slot(Bounds(), CLPT_INVALID_INDEX, 0);
+  BvhChild empty;
+  Builder<Isa>::set_slot(&empty, Bounds(), CLPT_INVALID_INDEX, 0);
   if (n == 0) {
     bvh.nodes.push_back(BvhNode{{empty, empty}});
     return bvh;
