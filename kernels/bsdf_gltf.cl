@@ -11,6 +11,7 @@
  * that direction (solid angle); bsdf_sample returns the direction, its pdf and the weight
  * f·|N·L|/pdf. Both work in world space around the shading normal n, which the caller has turned to
  * the side of wo. Directions below the surface (N·L ≤ 0) have f = 0: the BRDF only reflects.
+ * `flags` are the render settings (CLPT_RENDER_*, RenderParams.flags).
  *
  * Sampling: a mixture of GGX visible normals (Heitz 2018, "Sampling the GGX Distribution of Visible
  * Normals") and cosine-weighted diffuse, chosen by an estimate of each lobe's albedo; the pdf is the
@@ -71,7 +72,7 @@ float gltf_specular_probability(const Material* m, float n_dot_v) {
 }
 
 /* f·|N·L| and the sampling pdf for wi. */
-float3 gltf_bsdf_eval(const Material* m, float3 n, float3 wo, float3 wi, float* pdf) {
+float3 gltf_bsdf_eval(const Material* m, uint flags, float3 n, float3 wo, float3 wi, float* pdf) {
   *pdf = 0.0f;
   float n_dot_v = dot(n, wo);
   float n_dot_l = dot(n, wi);
@@ -117,7 +118,7 @@ float3 ggx_sample_visible_normal(float3 v, float alpha, float u0, float u1) {
 
 /* Draws wi from the mixture with three uniform numbers. Returns false (pdf 0) when the sampled
  * direction is below the surface or carries nothing. */
-bool gltf_bsdf_sample(const Material* m, float3 n, float3 wo, float u_lobe, float u0, float u1,
+bool gltf_bsdf_sample(const Material* m, uint flags, float3 n, float3 wo, float u_lobe, float u0, float u1,
                              BsdfSample* s) {
   s->pdf = 0.0f;
   s->weight = (float3)(0.0f);
@@ -141,7 +142,7 @@ bool gltf_bsdf_sample(const Material* m, float3 n, float3 wo, float u_lobe, floa
   }
   wi = normalize(wi);
   float pdf;
-  float3 f_cos = gltf_bsdf_eval(m, n, wo, wi, &pdf);
+  float3 f_cos = gltf_bsdf_eval(m, flags, n, wo, wi, &pdf);
   if (!(pdf > 0.0f)) return false;
   s->wi = wi;
   s->pdf = pdf;

@@ -88,7 +88,10 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     filter.cone = cone;
 #endif
     if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) {
-      radiance += throughput * xyz(params->background);
+      /* A transparent film shows no environment where camera rays escape (alpha 0 there); the
+       * environment still lights everything the camera sees. */
+      if (depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
+        radiance += throughput * xyz(params->background);
       break;
     }
     if (depth == 0) alpha = 1.0f;
@@ -138,7 +141,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
       float3 wi = xyz(params->sun_direction);
       if (dot(ng, wi) > 0.0f) {
         float pdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, ns, wo, wi, &pdf);
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf);
         if (max_component(f_cos) > 0.0f) {
           Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
 #ifdef CLPT_HIT_FILTER
@@ -186,7 +189,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
         float cos_l = fabs(dot(ls.normal, wi));
         if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
           float pdf_bsdf;
-          float3 f_cos = gltf_bsdf_eval(&mat, ns, wo, wi, &pdf_bsdf);
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
           if (max_component(f_cos) > 0.0f) {
             /* The shadow ray ends at the light point moved off the light towards us, so it can
              * neither stop short of the light nor hit the light itself. */
@@ -213,7 +216,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     float u0 = sampler_next(&smp);
     float u1 = sampler_next(&smp);
     BsdfSample bs;
-    if (!gltf_bsdf_sample(&mat, ns, wo, u_lobe, u0, u1, &bs)) break;
+    if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) break;
     if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
     throughput *= bs.weight;
     prev_bsdf_pdf = bs.pdf;

@@ -27,17 +27,17 @@ float srgb_to_linear(float c) {
   return c <= 0.04045f ? c * (1.0f / 12.92f) : powr((c + 0.055f) * (1.0f / 1.055f), 2.4f);
 }
 
-/* An integer texel coordinate wrapped into [0, n). */
+/* An integer texel coordinate wrapped into [0, n). The coordinates come from wrap_coord (below),
+ * so they lie within one texel of one period (REPEAT: [−1, n], MIRRORED_REPEAT: [−1, 2n]) and a
+ * compare replaces the integer division of a general modulo. */
 int wrap_texel(int i, int n, uint mode) {
   if (mode == CLPT_WRAP_CLAMP) return clamp(i, 0, n - 1);
   if (mode == CLPT_WRAP_MIRROR) {
     const int period = 2 * n;
-    int m = i % period;
-    if (m < 0) m += period;
+    const int m = i < 0 ? i + period : (i >= period ? i - period : i);
     return m < n ? m : period - 1 - m;
   }
-  int m = i % n;
-  return m < 0 ? m + n : m;
+  return i < 0 ? i + n : (i >= n ? i - n : i);
 }
 
 /* A UV coordinate reduced to one or two periods before it is scaled to texels, so huge or

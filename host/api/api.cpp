@@ -11,6 +11,7 @@
 #include <new>
 #include <string>
 
+#include "api/internal.h"
 #include "clpt/clpt.h"
 #include "core/error.h"
 #include "device/device.h"
@@ -19,56 +20,8 @@
 #include "scene/pack.h"
 #include "scene/scene.h"
 
-struct clpt_context_t {
-  std::vector<clpt::DeviceEntry> devices;
-  std::unique_ptr<clpt::KernelSources> sources;
-  std::string cache_dir;
-  bool kernel_werror = false;
-  std::string last_error;
-};
-
-struct clpt_scene_t {
-  clpt::Scene scene;
-  clpt::PackedScene packed;
-};
-
-struct clpt_renderer_t {
-  std::unique_ptr<clpt::Renderer> renderer;
-  std::atomic<bool> cancel{false};
-  std::string last_error;
-  clpt::SceneCamera camera;  // as last set (the renderer keeps only the device form)
-  bool has_sun = false;      // the kernel was built with sun code
-  clpt::SceneSun sun;
-};
-
 namespace {
-
-// Runs f, converting exceptions into a status and a message stored in *error.
-template <typename F>
-clpt_status guarded(std::string* error, F&& f) {
-  try {
-    f();
-    if (error) error->clear();
-    return CLPT_OK;
-  } catch (const clpt::Error& e) {
-    if (error) *error = e.what();
-    return e.status();
-  } catch (const std::bad_alloc&) {
-    if (error) *error = "out of host memory";
-    return CLPT_ERROR_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    if (error) *error = std::string("internal error: ") + e.what();
-    return CLPT_ERROR_INTERNAL;
-  } catch (...) {
-    if (error) *error = "internal error: unknown exception";
-    return CLPT_ERROR_INTERNAL;
-  }
-}
-
-#define CLPT_REQUIRE(cond, msg) \
-  do {                          \
-    if (!(cond)) clpt::fail(CLPT_ERROR_INVALID_ARGUMENT, msg); \
-  } while (0)
+using clpt_api::guarded;
 
 bool env_flag(const char* name) {
   const char* v = std::getenv(name);
@@ -244,7 +197,7 @@ void clpt_scene_release(clpt_scene scene) { delete scene; }
 
 // ---- Renderers ----
 void clpt_renderer_settings_default(clpt_renderer_settings* s) {
-  if (s) *s = clpt_renderer_settings{512, 512, 16, 0, {0.0f, 0.0f, 0.0f}, 0};
+  if (s) *s = clpt_renderer_settings{512, 512, 16, 0, {0.0f, 0.0f, 0.0f}, 0, CLPT_RENDER_ENERGY_COMPENSATION};
 }
 
 clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t device_index,
@@ -269,6 +222,9 @@ clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t dev
     cfg.seed = s.seed;
     cfg.background = glm::vec3(s.background[0], s.background[1], s.background[2]);
     cfg.samples_per_launch = s.samples_per_launch;
+    CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT)) == 0,
+                 "unknown bits in renderer settings flags");
+    cfg.flags = s.flags;
     cfg.cache_dir = ctx->cache_dir;
     cfg.kernel_werror = ctx->kernel_werror;
     auto r = std::make_unique<clpt_renderer_t>();

@@ -60,7 +60,9 @@ const char* kRenderHelp =
     "  --exposure EV        exposure in stops for PNG output (default 0)\n"
     "  --tonemap NAME       clamp, reinhard or aces for PNG output (default clamp)\n"
     "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
-    "  --transparent        PNG alpha = coverage of geometry instead of opaque\n"
+    "  --transparent        escaped camera rays give alpha 0 (the background still lights the scene)\n"
+    "  --no-energy-compensation  the single-scattering glTF BRDF (for comparisons with renderers\n"
+    "                       without multiple-scattering compensation)\n"
     "  --cache-dir DIR      kernel binary cache folder (default $XDG_CACHE_HOME/clpt); '' disables\n"
     "  -q, --quiet          no progress output\n"
     "  -h, --help           this text\n"
@@ -169,6 +171,9 @@ int cmd_render(int argc, char** argv) {
       quiet = true;
     } else if (a == "--transparent") {
       is.transparent = 1;
+      rs.flags |= CLPT_RENDER_TRANSPARENT;
+    } else if (a == "--no-energy-compensation") {
+      rs.flags &= ~CLPT_RENDER_ENERGY_COMPENSATION;
     } else if (a == "-o" || a == "--output") {
       if (!value(&output) || output.empty()) return error("render: " + a + " needs a file name");
     } else if (a == "--spp") {

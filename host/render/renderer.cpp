@@ -115,6 +115,7 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   params_.height = config.height;
   params_.seed = config.seed;
   params_.max_depth = config.max_depth;
+  params_.flags = config.flags;
   params_.triangle_count = static_cast<uint32_t>(packed.triangles.size());
   params_.emissive_count = static_cast<uint32_t>(packed.emitters.size());
   params_.emissive_total_power = packed.emissive_total_power;

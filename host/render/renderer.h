@@ -19,6 +19,7 @@ struct RendererConfig {
   uint32_t seed = 0;
   glm::vec3 background{0.0f};
   uint32_t samples_per_launch = 0;  // 0: adaptive (launches of ~tens of ms)
+  uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION;  // CLPT_RENDER_* (kernels/shared/layout.h)
   std::string cache_dir;            // "" = no program cache
   bool kernel_werror = false;
 };

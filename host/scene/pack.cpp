@@ -191,19 +191,21 @@ TexturePacking pack_textures(const Scene& scene, const std::vector<char>& used_m
   std::vector<std::vector<TextureLevel>> levels(images.size());
   {
     std::vector<std::thread> pool;
-    const size_t threads = std::min<size_t>(images.size(), std::max(1u, std::min(8u, std::thread::hardware_concurrency())));
+    const size_t threads =
+        std::min<size_t>(images.size(), std::max(1u, std::min(8u, std::thread::hardware_concurrency())));
     std::vector<std::string> errors(threads);
-    for (size_t w = 0; w < threads; ++w)
-      pool.emplace_back([&, w] {
-        try {
-          for (size_t k = w; k < images.size(); k += threads) {
-            const SceneImage& img = scene.images[images[k]];
-            append_mip_chain(img, roles[images[k]] == 1, options.max_mip_levels, &texels[k], &levels[k]);
-          }
-        } catch (const std::bad_alloc&) {
-          errors[w] = "out of memory building mip levels";
+    auto work = [&](size_t w) {
+      try {
+        for (size_t k = w; k < images.size(); k += threads) {
+          const SceneImage& img = scene.images[images[k]];
+          append_mip_chain(img, roles[images[k]] == 1, options.max_mip_levels, &texels[k], &levels[k]);
         }
-      });
+      } catch (const std::bad_alloc&) {
+        errors[w] = "out of memory building mip levels";
+      }
+    };
+    for (size_t w = 1; w < threads; ++w) pool.emplace_back(work, w);
+    if (threads > 0) work(0);
     for (std::thread& t : pool) t.join();
     for (const std::string& e : errors)
       if (!e.empty()) fail(CLPT_ERROR_OUT_OF_MEMORY, scene.name + ": " + e);

@@ -78,6 +78,10 @@ typedef float clpt_float;
 #define CLPT_MIP_NEAREST 1u /* *_MIPMAP_NEAREST: the nearest level */
 #define CLPT_MIP_LINEAR 2u  /* *_MIPMAP_LINEAR (and no minFilter given): blend of two levels */
 
+/* Render settings (RenderParams.flags); the same bits as clpt_renderer_settings.flags (clpt.h). */
+#define CLPT_RENDER_ENERGY_COMPENSATION 0x1u /* multiple-scattering compensation of the GGX lobes */
+#define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance (alpha 0) */
+
 /* Camera projections (Camera.projection). */
 #define CLPT_CAMERA_PERSPECTIVE 0u
 #define CLPT_CAMERA_ORTHOGRAPHIC 1u
@@ -238,7 +242,8 @@ typedef struct RenderParams {
   clpt_uint emissive_count;    /* 4 bytes: entries of the emissive alias table */
   clpt_float emissive_total_power; /* 4 bytes: sum of luminance × area (× sides) of emitters */
   clpt_uint row_begin;         /* 4 bytes: first film row of this launch (launches are tiled) */
-  clpt_uint pad0, pad1;        /* 8 bytes */
+  clpt_uint flags;             /* 4 bytes: CLPT_RENDER_* */
+  clpt_uint pad1;              /* 4 bytes */
 } RenderParams;                /* total: 176 bytes */
 CLPT_CHECK_SIZE(RenderParams, 176);
 CLPT_CHECK_OFFSET(RenderParams, sun_direction, 80);
@@ -248,6 +253,7 @@ CLPT_CHECK_OFFSET(RenderParams, sample_begin, 136);
 CLPT_CHECK_OFFSET(RenderParams, max_depth, 148);
 CLPT_CHECK_OFFSET(RenderParams, emissive_total_power, 160);
 CLPT_CHECK_OFFSET(RenderParams, row_begin, 164);
+CLPT_CHECK_OFFSET(RenderParams, flags, 168);
 
 /* The film holds sums, so launches, devices and machines merge by adding: per pixel one float4
  * (radiance sum rgb, alpha sum) and one uint sample count. */

@@ -14,7 +14,7 @@ __kernel void bsdf_sample_test(__global const Material* material, float4 wo, uin
   float u1 = sampler_next(&s);
   BsdfSample bs;
   float3 n = (float3)(0.0f, 0.0f, 1.0f);
-  if (gltf_bsdf_sample(&m, n, normalize(xyz(wo)), u_lobe, u0, u1, &bs)) {
+  if (gltf_bsdf_sample(&m, 0u, n, normalize(xyz(wo)), u_lobe, u0, u1, &bs)) {
     wi_pdf[i] = (float4)(bs.wi, bs.pdf);
     weight[i] = (float4)(bs.weight, 0.0f);
   } else {
@@ -29,6 +29,6 @@ __kernel void bsdf_eval_test(__global const Material* material, float4 wo, __glo
   Material m = material[0];
   float pdf;
   float3 n = (float3)(0.0f, 0.0f, 1.0f);
-  float3 f = gltf_bsdf_eval(&m, n, normalize(xyz(wo)), normalize(xyz(wi[i])), &pdf);
+  float3 f = gltf_bsdf_eval(&m, 0u, n, normalize(xyz(wo)), normalize(xyz(wi[i])), &pdf);
   f_pdf[i] = (float4)(f, pdf);
 }

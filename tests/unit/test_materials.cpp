@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -415,6 +416,46 @@ TEST(Images, GlbBufferViewImage) {
     EXPECT_MESSAGE(e, "images[0].bufferView 2");
     EXPECT_MESSAGE(e, "exceeds its buffer");
   }
+}
+
+TEST(Images, MutatedEmbeddedImagesNeverCrash) {
+  // PNG (8 and 16 bit) and JPEG data URIs with random bytes changed: every load either succeeds
+  // with consistent images or fails with a clpt::Error naming the file. (Longer runs under ASan:
+  // CLPT_IMAGE_FUZZ_ITERATIONS.)
+  std::vector<uint8_t> px(16 * 16 * 3);
+  for (size_t i = 0; i < px.size(); ++i) px[i] = uint8_t(i * 37);
+  std::vector<uint16_t> px16(8 * 8 * 4);
+  for (size_t i = 0; i < px16.size(); ++i) px16[i] = uint16_t(i * 1021);
+  const std::vector<std::vector<uint8_t>> files = {clpt_test::encode_png8(16, 16, 3, px),
+                                                   clpt_test::encode_png16(8, 8, 4, px16),
+                                                   clpt_test::encode_jpg(16, 16, 3, px)};
+  const char* env = std::getenv("CLPT_IMAGE_FUZZ_ITERATIONS");
+  const int iterations = env ? std::atoi(env) : 1500;
+  std::mt19937 rng(99);
+  int loaded = 0, rejected = 0;
+  for (int it = 0; it < iterations; ++it) {
+    std::vector<uint8_t> f = files[size_t(it) % files.size()];
+    const int edits = 1 + int(rng() % 4);
+    for (int k = 0; k < edits; ++k) f[rng() % f.size()] = uint8_t(rng());
+    if (rng() % 8 == 0) f.resize(rng() % f.size());  // truncated
+    GltfBuilder b = textured(0);
+    b.image_uris.push_back(clpt_test::data_uri(it % 3 == 2 ? "image/jpeg" : "image/png", f));
+    b.textures.push_back({0, -1});
+    b.materials[0].base_texture = 0;
+    try {
+      const clpt::Scene sc = load(b.json());
+      const clpt::SceneImage& im = sc.images[0];
+      ASSERT_GT(im.width, 0u);
+      ASSERT_EQ(im.bits == 16 ? im.texels16.size() : im.texels8.size(), size_t(im.width) * im.height * 4);
+      clpt::pack_scene(sc);
+      ++loaded;
+    } catch (const clpt::Error& e) {
+      ++rejected;
+      ASSERT_NE(std::string(e.what()).find("materials.gltf"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GT(rejected, 0);
+  EXPECT_GT(loaded, 0);
 }
 
 // ---- Mip chains ----

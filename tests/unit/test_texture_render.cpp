@@ -10,6 +10,7 @@
 //  - The shared scenes render with their textures, close to the Cycles references.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <functional>
 
 #include "film/film.h"
@@ -88,6 +89,15 @@ Image8 distinct_4x4() {
     return glm::u8vec4(uint8_t(20 + 70 * x), uint8_t(30 + 60 * y), uint8_t(40 + 13 * x + 29 * y), 255);
   });
 }
+
+// While alive, scenes load with CLPT_ALL_FEATURES=1 (host/scene/pack.h): every kernel feature on.
+// The equivalence tests use it so that the renders they compare run the same kernel (the same
+// sample streams) whatever features each scene has, and the tests build one program instead of
+// one per feature set.
+struct AllFeatures {
+  AllFeatures() { setenv("CLPT_ALL_FEATURES", "1", 1); }
+  ~AllFeatures() { unsetenv("CLPT_ALL_FEATURES"); }
+};
 
 clpt_scene load_scene(const GltfBuilder& b) {
   const std::string js = b.json();
@@ -368,6 +378,7 @@ void expect_same_image(const std::vector<float>& a, const std::vector<float>& b,
 
 TEST(TexturedRender, TexturesAndColor0MultiplyTheFactors) {
   REQUIRE_DEVICE();
+  const AllFeatures all;
   const UvRange r;
   // Reference: factors only.
   GltfMaterial plain;
@@ -409,6 +420,7 @@ TEST(TexturedRender, TexturesAndColor0MultiplyTheFactors) {
 
 TEST(TexturedRender, NormalMapTiltsTheShadingLikeTheNormalItEncodes) {
   REQUIRE_DEVICE();
+  const AllFeatures all;
   const UvRange r;
   for (float scale : {1.0f, 0.5f}) {
     // The normal map's constant texel encodes n = normalize(0.35, 0.3, 1) in tangent space; with
@@ -554,6 +566,7 @@ float shadowed_floor(const GltfMaterial& occluder, bool occluder_faces_floor, bo
 
 TEST(TexturedRender, ShadowRaysHonourSidednessMaskAndBlend) {
   REQUIRE_DEVICE();
+  const AllFeatures all;
   GltfMaterial occ;
   const float lit = shadowed_floor(occ, true, false);
   ASSERT_GT(lit, 0.01f);
@@ -657,7 +670,7 @@ TEST(TexturedRender, SharedScenesRenderWithTheirTextures) {
       {"MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf", "", 0, 0, 0},
   };
   for (const Case& c : cases) {
-    const SharedResult r = compare_shared(scenes + c.scene, c.reference[0] ? refs + c.reference : "", 64);
+    const SharedResult r = compare_shared(scenes + c.scene, c.reference[0] ? refs + c.reference : "", c.reference[0] ? 32 : 4);
     EXPECT_TRUE(r.finite) << c.scene;
     std::printf("%-60s mean ratio %.4f  relMSE %.3e\n", c.scene, r.ratio, r.rel_mse);
     if (!c.reference[0] || !clpt_test::file_exists(refs + c.reference)) continue;

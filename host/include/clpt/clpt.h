@@ -167,7 +167,14 @@ typedef struct clpt_renderer_settings {
   float background[3];        /* constant environment radiance, linear RGB (default 0) */
   uint32_t samples_per_launch;/* upper bound on samples per pixel per kernel launch; 0 = automatic
                                  (launches kept to tens of milliseconds on GPUs) */
+  uint32_t flags;             /* CLPT_RENDER_* (default CLPT_RENDER_ENERGY_COMPENSATION) */
 } clpt_renderer_settings;
+
+/* clpt_renderer_settings.flags */
+#define CLPT_RENDER_ENERGY_COMPENSATION 0x1u /* multiple-scattering compensation of the GGX lobes
+                                                (off: the single-scattering BRDF of the glTF spec) */
+#define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance and alpha 0;
+                                                the environment still lights the scene */
 
 CLPT_API void clpt_renderer_settings_default(clpt_renderer_settings* settings);
 

@@ -1,0 +1,68 @@
+// host/api/internal.h — the C API's handle types and helpers, shared by the files of host/api
+// (api.cpp and the files that add entry points of one area).
+#pragma once
+#include <atomic>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "clpt/clpt.h"
+#include "core/error.h"
+#include "device/device.h"
+#include "render/renderer.h"
+#include "scene/pack.h"
+#include "scene/scene.h"
+
+struct clpt_context_t {
+  std::vector<clpt::DeviceEntry> devices;
+  std::unique_ptr<clpt::KernelSources> sources;
+  std::string cache_dir;
+  bool kernel_werror = false;
+  std::string last_error;
+};
+
+struct clpt_scene_t {
+  clpt::Scene scene;
+  clpt::PackedScene packed;
+};
+
+struct clpt_renderer_t {
+  std::unique_ptr<clpt::Renderer> renderer;
+  std::atomic<bool> cancel{false};
+  std::string last_error;
+  clpt::SceneCamera camera;  // as last set (the renderer keeps only the device form)
+  bool has_sun = false;      // the kernel was built with sun code
+  clpt::SceneSun sun;
+};
+
+namespace clpt_api {
+
+// Runs f, converting exceptions into a status and a message stored in *error.
+template <typename F>
+inline clpt_status guarded(std::string* error, F&& f) {
+  try {
+    f();
+    if (error) error->clear();
+    return CLPT_OK;
+  } catch (const clpt::Error& e) {
+    if (error) *error = e.what();
+    return e.status();
+  } catch (const std::bad_alloc&) {
+    if (error) *error = "out of host memory";
+    return CLPT_ERROR_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    if (error) *error = std::string("internal error: ") + e.what();
+    return CLPT_ERROR_INTERNAL;
+  } catch (...) {
+    if (error) *error = "internal error: unknown exception";
+    return CLPT_ERROR_INTERNAL;
+  }
+}
+
+#define CLPT_REQUIRE(cond, msg) \
+  do {                          \
+    if (!(cond)) clpt::fail(CLPT_ERROR_INVALID_ARGUMENT, msg); \
+  } while (0)
+
+}  // namespace clpt_api
