@@ -59,7 +59,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
                   const SceneBuffers* scene, __global const EmissiveTriangle* emitters, uint px,
                   uint py, uint sample_index) {
   __global const TriangleGeom* tris = scene->tris;
-  Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index);
+  Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
   float jx = sampler_next(&smp);
   float jy = sampler_next(&smp);
   Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy);

@@ -24,7 +24,8 @@ typedef struct Sampler {
   uint dimension; /* next dimension to hand out */
 } Sampler;
 
-Sampler sampler_start(uint seed, uint pixel, uint sample_index) {
+Sampler sampler_start(uint seed, uint pixel, uint sample_index, uint flags) {
+  (void)flags;
   Sampler s;
   s.key = hash_u32(sample_index ^ hash_u32(pixel ^ hash_u32(seed + 0x9e3779b9u)));
   s.dimension = 0u;

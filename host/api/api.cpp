@@ -222,7 +222,8 @@ clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t dev
     cfg.seed = s.seed;
     cfg.background = glm::vec3(s.background[0], s.background[1], s.background[2]);
     cfg.samples_per_launch = s.samples_per_launch;
-    CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT)) == 0,
+    CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT |
+                             CLPT_RENDER_INDEPENDENT_SAMPLER)) == 0,
                  "unknown bits in renderer settings flags");
     cfg.flags = s.flags;
     cfg.cache_dir = ctx->cache_dir;

@@ -61,6 +61,7 @@ const char* kRenderHelp =
     "  --tonemap NAME       clamp, reinhard or aces for PNG output (default clamp)\n"
     "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
     "  --transparent        escaped camera rays give alpha 0 (the background still lights the scene)\n"
+    "  --sampler NAME       sobol (low-discrepancy, default) or independent random numbers\n"
     "  --no-energy-compensation  the single-scattering glTF BRDF (for comparisons with renderers\n"
     "                       without multiple-scattering compensation)\n"
     "  --cache-dir DIR      kernel binary cache folder (default $XDG_CACHE_HOME/clpt); '' disables\n"
@@ -172,6 +173,11 @@ int cmd_render(int argc, char** argv) {
     } else if (a == "--transparent") {
       is.transparent = 1;
       rs.flags |= CLPT_RENDER_TRANSPARENT;
+    } else if (a == "--sampler") {
+      if (!value(&v) || (v != "sobol" && v != "independent"))
+        return error("render: --sampler needs sobol or independent");
+      if (v == "independent") rs.flags |= CLPT_RENDER_INDEPENDENT_SAMPLER;
+      else rs.flags &= ~CLPT_RENDER_INDEPENDENT_SAMPLER;
     } else if (a == "--no-energy-compensation") {
       rs.flags &= ~CLPT_RENDER_ENERGY_COMPENSATION;
     } else if (a == "-o" || a == "--output") {

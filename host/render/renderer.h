@@ -59,6 +59,7 @@ class Renderer {
   static std::string build_options(const PackedScene& packed, bool werror);
 
  private:
+  friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
 
   RendererConfig config_;

@@ -81,6 +81,8 @@ typedef float clpt_float;
 /* Render settings (RenderParams.flags); the same bits as clpt_renderer_settings.flags (clpt.h). */
 #define CLPT_RENDER_ENERGY_COMPENSATION 0x1u /* multiple-scattering compensation of the GGX lobes */
 #define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance (alpha 0) */
+#define CLPT_RENDER_INDEPENDENT_SAMPLER 0x4u /* independent random numbers instead of the
+                                                low-discrepancy sequence (for comparisons) */
 
 /* Camera projections (Camera.projection). */
 #define CLPT_CAMERA_PERSPECTIVE 0u

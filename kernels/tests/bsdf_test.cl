@@ -8,7 +8,7 @@ __kernel void bsdf_sample_test(__global const Material* material, float4 wo, uin
                                __global float4* wi_pdf, __global float4* weight) {
   uint i = (uint)get_global_id(0);
   Material m = material[0];
-  Sampler s = sampler_start(seed, i, 0u);
+  Sampler s = sampler_start(seed, i, 0u, CLPT_RENDER_INDEPENDENT_SAMPLER);
   float u_lobe = sampler_next(&s);
   float u0 = sampler_next(&s);
   float u1 = sampler_next(&s);

@@ -175,6 +175,8 @@ typedef struct clpt_renderer_settings {
                                                 (off: the single-scattering BRDF of the glTF spec) */
 #define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance and alpha 0;
                                                 the environment still lights the scene */
+#define CLPT_RENDER_INDEPENDENT_SAMPLER 0x4u /* independent random numbers instead of the
+                                                low-discrepancy sequence (for comparisons) */
 
 CLPT_API void clpt_renderer_settings_default(clpt_renderer_settings* settings);
 
