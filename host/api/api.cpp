@@ -66,7 +66,7 @@ const char* clpt_version(void) { return "0.1.0"; }
 
 // ---- Context ----
 void clpt_context_options_default(clpt_context_options* options) {
-  if (options) *options = clpt_context_options{nullptr, nullptr, 0};
+  if (options) *options = clpt_context_options{nullptr, nullptr, 0, 0};
 }
 
 clpt_status clpt_context_create(const clpt_context_options* options, clpt_context* out) {
@@ -87,6 +87,7 @@ clpt_status clpt_context_create(const clpt_context_options* options, clpt_contex
         kdir && *kdir ? clpt::KernelSources::from_directory(kdir) : clpt::KernelSources::embedded());
     ctx->cache_dir = opts.cache_dir ? opts.cache_dir : clpt::default_cache_dir();
     ctx->kernel_werror = opts.kernel_werror != 0 || env_flag("CLPT_KERNEL_WERROR");
+    ctx->load_options.allow_outside_uris = opts.allow_outside_uris != 0;
   });
   if (st == CLPT_OK) *out = ctx.release();
   return st;
@@ -132,8 +133,16 @@ clpt_status clpt_scene_load_file(clpt_context ctx, const char* path, clpt_scene*
     if (ctx) ctx->last_error = "path is NULL";
     return CLPT_ERROR_INVALID_ARGUMENT;
   }
-  return make_scene(ctx, out, [](const void* p) { return clpt::load_gltf_file(static_cast<const char*>(p)); },
-                    path);
+  struct Args {
+    const char* path;
+    clpt::LoadOptions options;
+  } args{path, ctx ? ctx->load_options : clpt::LoadOptions{}};
+  return make_scene(ctx, out,
+                    [](const void* p) {
+                      const Args* a = static_cast<const Args*>(p);
+                      return clpt::load_gltf_file(a->path, a->options);
+                    },
+                    &args);
 }
 
 clpt_status clpt_scene_load_memory(clpt_context ctx, const void* data, size_t size,
@@ -143,7 +152,8 @@ clpt_status clpt_scene_load_memory(clpt_context ctx, const void* data, size_t si
     size_t size;
     const char* base_dir;
     const char* name;
-  } args{data, size, base_dir, name};
+    clpt::LoadOptions options;
+  } args{data, size, base_dir, name, ctx ? ctx->load_options : clpt::LoadOptions{}};
   if (!data || size == 0) {
     if (ctx) ctx->last_error = "scene data is empty";
     return CLPT_ERROR_INVALID_ARGUMENT;
@@ -152,7 +162,7 @@ clpt_status clpt_scene_load_memory(clpt_context ctx, const void* data, size_t si
                     [](const void* p) {
                       const Args* a = static_cast<const Args*>(p);
                       return clpt::load_gltf_memory(a->data, a->size, a->base_dir ? a->base_dir : "",
-                                                    a->name ? a->name : "scene in memory");
+                                                    a->name ? a->name : "scene in memory", a->options);
                     },
                     &args);
 }

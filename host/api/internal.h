@@ -19,12 +19,14 @@ struct clpt_context_t {
   std::unique_ptr<clpt::KernelSources> sources;
   std::string cache_dir;
   bool kernel_werror = false;
+  clpt::LoadOptions load_options;
   std::string last_error;
 };
 
 struct clpt_scene_t {
   clpt::Scene scene;
   clpt::PackedScene packed;
+  std::vector<std::string> feature_names;  // filled by clpt_scene_feature_count/clpt_scene_feature
 };
 
 struct clpt_renderer_t {

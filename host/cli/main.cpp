@@ -64,6 +64,7 @@ const char* kRenderHelp =
     "  --sampler NAME       sobol (low-discrepancy, default) or independent random numbers\n"
     "  --no-energy-compensation  the single-scattering glTF BRDF (for comparisons with renderers\n"
     "                       without multiple-scattering compensation)\n"
+    "  --allow-outside-uris let the scene read buffers/images outside its folder\n"
     "  --cache-dir DIR      kernel binary cache folder (default $XDG_CACHE_HOME/clpt); '' disables\n"
     "  -q, --quiet          no progress output\n"
     "  -h, --help           this text\n"
@@ -71,10 +72,23 @@ const char* kRenderHelp =
     "Ctrl-C finishes the launch in flight, writes the image accumulated so far and exits 130.\n";
 
 const char* kInfoHelp =
-    "usage: clpt info\n"
+    "usage: clpt info [SCENE.gltf|SCENE.glb] [options]\n"
     "\n"
-    "Lists OpenCL platforms and devices: index (for --device), name, type, compute units, memory,\n"
-    "OpenCL C version and driver.\n";
+    "Without a scene: lists OpenCL platforms and devices: index (for --device), name, type, compute\n"
+    "units, memory, OpenCL C version and driver.\n"
+    "With a scene: loads it and prints what it uses (the kernel features it is specialised for),\n"
+    "triangle, material, texture and camera counts, bounds, BVH and device memory per buffer.\n"
+    "\n"
+    "  --allow-outside-uris  let the scene read buffers/images outside its folder\n"
+    "  -h, --help            this text\n";
+
+std::string format_bytes(uint64_t b) {
+  char buf[32];
+  if (b < 1024) std::snprintf(buf, sizeof(buf), "%llu B", static_cast<unsigned long long>(b));
+  else if (b < (1u << 20)) std::snprintf(buf, sizeof(buf), "%.1f KiB", b / 1024.0);
+  else std::snprintf(buf, sizeof(buf), "%.2f MiB", b / 1048576.0);
+  return buf;
+}
 
 bool parse_uint(const std::string& s, uint32_t min, uint32_t max, uint32_t* out) {
   if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 10) return false;
@@ -111,15 +125,62 @@ struct Context {
   }
 };
 
+int info_scene(const std::string& path, bool allow_outside) {
+  Context c;
+  clpt_context_options co;
+  clpt_context_options_default(&co);
+  co.allow_outside_uris = allow_outside ? 1 : 0;
+  if (clpt_context_create(&co, &c.ctx) != CLPT_OK) return error("cannot create a context");
+  if (clpt_scene_load_file(c.ctx, path.c_str(), &c.scene) != CLPT_OK) return error(clpt_context_last_error(c.ctx));
+  clpt_scene_info si;
+  clpt_scene_get_info(c.scene, &si);
+  clpt_scene_memory mem;
+  clpt_scene_get_memory(c.scene, &mem);
+  std::printf("%s\n", path.c_str());
+  std::printf("  triangles  %llu (%llu degenerate dropped), %llu vertices\n",
+              static_cast<unsigned long long>(si.triangle_count),
+              static_cast<unsigned long long>(si.degenerate_triangles),
+              static_cast<unsigned long long>(si.vertex_count));
+  std::printf("  materials  %u, textures %u (images %u), emissive triangles %u\n", si.material_count,
+              mem.texture_count, mem.image_count, si.emissive_triangle_count);
+  std::printf("  cameras    %u%s, sun %s\n", mem.camera_count, si.has_camera ? "" : " (default camera used)",
+              si.has_sun ? "yes" : "no");
+  std::printf("  bounds     (%g, %g, %g) – (%g, %g, %g)\n", si.bounds_min[0], si.bounds_min[1],
+              si.bounds_min[2], si.bounds_max[0], si.bounds_max[1], si.bounds_max[2]);
+  std::printf("  features  ");
+  const uint32_t nf = clpt_scene_feature_count(c.scene);
+  for (uint32_t i = 0; i < nf; ++i) std::printf(" %s", clpt_scene_feature(c.scene, i));
+  std::printf("%s\n", nf ? "" : " (none)");
+  std::printf("  BVH        %u nodes, depth %u, SAH cost %.1f, built in %.3f s\n", si.bvh_node_count,
+              si.bvh_depth, si.bvh_sah_cost, si.bvh_build_seconds);
+  std::printf("  memory     BVH %s, geometry %s, shading %s, textures %s (total %s + film)\n",
+              format_bytes(mem.bvh).c_str(), format_bytes(mem.geometry).c_str(),
+              format_bytes(mem.shading).c_str(), format_bytes(mem.textures).c_str(),
+              format_bytes(mem.bvh + mem.geometry + mem.shading + mem.textures).c_str());
+  for (uint32_t i = 0; i < clpt_scene_warning_count(c.scene); ++i)
+    std::printf("  warning    %s\n", clpt_scene_warning(c.scene, i));
+  return 0;
+}
+
 int cmd_info(int argc, char** argv) {
+  std::string scene_path;
+  bool allow_outside = false;
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "-h" || a == "--help") {
       std::fputs(kInfoHelp, stdout);
       return 0;
+    } else if (a == "--allow-outside-uris") {
+      allow_outside = true;
+    } else if (!a.empty() && a[0] == '-') {
+      return error("info: unknown option '" + a + "' (see clpt info --help)");
+    } else if (scene_path.empty()) {
+      scene_path = a;
+    } else {
+      return error("info: more than one scene given ('" + scene_path + "', '" + a + "')");
     }
-    return error("info: unknown option '" + a + "' (see clpt info --help)");
   }
+  if (!scene_path.empty()) return info_scene(scene_path, allow_outside);
   Context c;
   if (clpt_context_create(nullptr, &c.ctx) != CLPT_OK) return error("cannot create a context");
   uint32_t n = 0;
@@ -150,7 +211,7 @@ int cmd_info(int argc, char** argv) {
 
 int cmd_render(int argc, char** argv) {
   std::string scene_path, output = "clpt.png", device, cache_dir;
-  bool have_cache_dir = false, quiet = false;
+  bool have_cache_dir = false, quiet = false, allow_outside = false;
   uint32_t spp = 256;
   clpt_renderer_settings rs;
   clpt_renderer_settings_default(&rs);
@@ -173,6 +234,8 @@ int cmd_render(int argc, char** argv) {
     } else if (a == "--transparent") {
       is.transparent = 1;
       rs.flags |= CLPT_RENDER_TRANSPARENT;
+    } else if (a == "--allow-outside-uris") {
+      allow_outside = true;
     } else if (a == "--sampler") {
       if (!value(&v) || (v != "sobol" && v != "independent"))
         return error("render: --sampler needs sobol or independent");
@@ -224,6 +287,7 @@ int cmd_render(int argc, char** argv) {
   clpt_context_options co;
   clpt_context_options_default(&co);
   if (have_cache_dir) co.cache_dir = cache_dir.c_str();
+  co.allow_outside_uris = allow_outside ? 1 : 0;
   if (clpt_context_create(&co, &c.ctx) != CLPT_OK) return error("cannot create a context");
   clpt_status st = scene_path.empty() ? clpt_scene_load_default(c.ctx, &c.scene)
                                       : clpt_scene_load_file(c.ctx, scene_path.c_str(), &c.scene);

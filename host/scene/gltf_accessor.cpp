@@ -128,19 +128,19 @@ Span view_span(const Context& ctx, int view_index, size_t byte_offset, size_t co
   const auto& views = ctx.model.bufferViews;
   if (view_index < 0 || size_t(view_index) >= views.size())
     fail_at(ctx, CLPT_ERROR_PARSE, what,
-            std::string(field) + " references buffer view " + std::to_string(view_index) +
-                ", which does not exist");
+            std::string(field) + " references bufferViews[" + std::to_string(view_index) +
+                "], which does not exist");
   const tinygltf::BufferView& view = views[size_t(view_index)];
-  const std::string view_what = what + ", buffer view " + std::to_string(view_index);
+  const std::string view_what = what + ", bufferViews[" + std::to_string(view_index) + "]";
   if (view.buffer < 0 || size_t(view.buffer) >= ctx.model.buffers.size())
     fail_at(ctx, CLPT_ERROR_PARSE, view_what,
-            "references buffer " + std::to_string(view.buffer) + ", which does not exist");
+            "buffer references buffers[" + std::to_string(view.buffer) + "], which does not exist");
   const size_t buffer_size = ctx.model.buffers[size_t(view.buffer)].data.size();
   if (view.byteOffset > buffer_size || view.byteLength > buffer_size - view.byteOffset)
     fail_at(ctx, CLPT_ERROR_INVALID_SCENE, view_what,
             "byteOffset " + std::to_string(view.byteOffset) + " + byteLength " +
-                std::to_string(view.byteLength) + " exceeds buffer " +
-                std::to_string(view.buffer) + " (" + std::to_string(buffer_size) + " bytes)");
+                std::to_string(view.byteLength) + " exceeds buffers[" +
+                std::to_string(view.buffer) + "] (" + std::to_string(buffer_size) + " bytes)");
 
   size_t stride = element_size;
   if (use_view_stride && view.byteStride != 0) {
@@ -157,7 +157,7 @@ Span view_span(const Context& ctx, int view_index, size_t byte_offset, size_t co
       fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
               std::string(field) + ": byteOffset " + std::to_string(byte_offset) + " + " +
                   std::to_string(count) + " elements x stride " + std::to_string(stride) +
-                  " runs past the end of buffer view " + std::to_string(view_index) + " (" +
+                  " runs past the end of bufferViews[" + std::to_string(view_index) + "] (" +
                   std::to_string(view.byteLength) + " bytes)");
   }
   const uint8_t* base = ctx.model.buffers[size_t(view.buffer)].data.data();

@@ -28,6 +28,9 @@ struct Context {
 // "mesh 3 'Helmet'" / "mesh 3" when unnamed; the same for nodes, materials, ….
 std::string describe(const char* kind, int index, const std::string& name);
 
+// "%20" and friends decoded, as in URIs (RFC 3986); anything malformed is kept as it is.
+std::string percent_decode(const std::string& s);
+
 // ---- Accessors (gltf_accessor.cpp) ----
 
 // Component types an attribute accepts; KHR_mesh_quantization widens POSITION and NORMAL beyond

@@ -3,6 +3,7 @@
 // helmets validates one helmet.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 
@@ -125,6 +126,8 @@ class Builder {
  private:
   // ---- Node hierarchy ----
 
+  bool m_scenes_empty() const { return ctx_.model.scenes.empty(); }
+
   std::vector<int> scene_roots() const {
     const tinygltf::Model& m = ctx_.model;
     if (m.defaultScene >= 0 && size_t(m.defaultScene) >= m.scenes.size())
@@ -189,7 +192,7 @@ class Builder {
     auto enter = [&](int node, const glm::dmat4& parent, const std::string& referrer) {
       if (node < 0 || size_t(node) >= nodes.size())
         fail_at(ctx_, CLPT_ERROR_PARSE, referrer,
-                "references node " + std::to_string(node) + ", which does not exist");
+                "references nodes[" + std::to_string(node) + "], which does not exist");
       const std::string what = describe("node", node, nodes[size_t(node)].name);
       if (state[size_t(node)] == kOnPath)
         fail_at(ctx_, CLPT_ERROR_PARSE, what, "is its own ancestor (cycle in the node hierarchy)");
@@ -202,7 +205,9 @@ class Builder {
       stack.push_back({node, 0, world});
     };
     for (int root : roots) {
-      enter(root, glm::dmat4(1.0), "scene");
+      enter(root, glm::dmat4(1.0),
+            m_scenes_empty() ? std::string("root nodes")
+                             : "scenes[" + std::to_string(std::max(ctx_.model.defaultScene, 0)) + "].nodes");
       while (!stack.empty()) {
         Frame& top = stack.back();
         const tinygltf::Node& n = nodes[size_t(top.node)];
@@ -210,7 +215,7 @@ class Builder {
           const int child = n.children[top.next_child++];
           // Copies: `top` dangles once enter() pushes.
           const glm::dmat4 parent_world = top.world;
-          enter(child, parent_world, describe("node", top.node, n.name));
+          enter(child, parent_world, describe("node", top.node, n.name) + ".children");
         } else {
           state[size_t(top.node)] = kDone;
           stack.pop_back();
@@ -260,6 +265,9 @@ class Builder {
     if (!slot) {
       slot = std::make_unique<std::vector<LocalPrimitive>>();
       const tinygltf::Mesh& m = ctx_.model.meshes[size_t(index)];
+      if (m.primitives.empty())
+        fail_at(ctx_, CLPT_ERROR_INVALID_SCENE, describe("mesh", index, m.name),
+                "primitives is empty (the specification requires at least one)");
       for (size_t p = 0; p < m.primitives.size(); ++p)
         slot->push_back(decode_primitive(index, int(p)));
     }
@@ -269,8 +277,10 @@ class Builder {
   LocalPrimitive decode_primitive(int mesh_index, int prim_index) {
     const tinygltf::Mesh& m = ctx_.model.meshes[size_t(mesh_index)];
     const tinygltf::Primitive& prim = m.primitives[size_t(prim_index)];
-    const std::string where =
-        describe("mesh", mesh_index, m.name) + " primitive " + std::to_string(prim_index);
+    const std::string path =
+        "meshes[" + std::to_string(mesh_index) + "].primitives[" + std::to_string(prim_index) + "]";
+    const std::string named = m.name.empty() ? "" : " (mesh '" + m.name + "')";
+    const std::string where = path + named;
     LocalPrimitive lp;
 
     const int mode = prim.mode;  // tinygltf fills in the default, TRIANGLES
@@ -290,7 +300,8 @@ class Builder {
     if (!prim.targets.empty()) has_morph_targets_ = true;
 
     auto use = [&](const char* role, int accessor) {
-      return "accessor " + std::to_string(accessor) + " (" + role + " of " + where + ")";
+      return path + (std::strcmp(role, "indices") == 0 ? ".indices" : std::string(".attributes.") + role) +
+             " = accessors[" + std::to_string(accessor) + "]" + named;
     };
     const std::string pos_what = use("POSITION", pos->second);
     lp.positions = read_vec3(ctx_, pos->second, "POSITION", kPositionComponents, pos_what);
@@ -369,7 +380,7 @@ class Builder {
     if (prim.material >= 0) {
       if (uint32_t(prim.material) >= file_materials_)
         fail_at(ctx_, CLPT_ERROR_PARSE, where,
-                "references material " + std::to_string(prim.material) + ", which does not exist");
+                "references materials[" + std::to_string(prim.material) + "], which does not exist");
       lp.material = uint32_t(prim.material);
     } else {
       lp.material = default_material_index();
@@ -440,7 +451,7 @@ class Builder {
       if (n.mesh < 0) continue;
       if (size_t(n.mesh) >= ctx_.model.meshes.size())
         fail_at(ctx_, CLPT_ERROR_PARSE, describe("node", inst.node, n.name),
-                "references mesh " + std::to_string(n.mesh) + ", which does not exist");
+                "references meshes[" + std::to_string(n.mesh) + "], which does not exist");
       for (const LocalPrimitive& lp : mesh(n.mesh)) {
         triangles += lp.triangles.size();
         vertices += lp.normals.empty() ? 3 * lp.triangles.size() : lp.positions.size();

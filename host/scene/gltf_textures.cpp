@@ -18,6 +18,25 @@
 #include "scene/gltf_detail.h"
 
 namespace clpt::gltf_detail {
+
+// "%20" and friends, as in URIs (RFC 3986); anything malformed is kept as it is.
+std::string percent_decode(const std::string& s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    auto hex = [](char c) {
+      return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                                          : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+    };
+    if (s[i] == '%' && i + 2 < s.size() && hex(s[i + 1]) >= 0 && hex(s[i + 2]) >= 0) {
+      out += char(hex(s[i + 1]) * 16 + hex(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
 namespace {
 
 // Largest image clpt decodes: 32768 texels a side and 2^28 texels (1 GiB of RGBA8) in all. A
@@ -41,24 +60,6 @@ Wrap wrap_mode(const Context& ctx, const std::string& what, const char* field, i
               std::string(field) + " " + std::to_string(v) +
                   " is not a glTF wrap mode (33071, 33648, 10497)");
   }
-}
-
-// "%20" and friends, as in URIs (RFC 3986); anything malformed is kept as it is.
-std::string percent_decode(const std::string& s) {
-  std::string out;
-  for (size_t i = 0; i < s.size(); ++i) {
-    auto hex = [](char c) {
-      return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
-                                          : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-    };
-    if (s[i] == '%' && i + 2 < s.size() && hex(s[i + 1]) >= 0 && hex(s[i + 2]) >= 0) {
-      out += char(hex(s[i + 1]) * 16 + hex(s[i + 2]));
-      i += 2;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
 }
 
 // A number of an extension object, or `fallback` when absent; an error when not a finite number.

@@ -115,15 +115,24 @@ struct Scene {
   glm::vec3 bounds_min{0.0f}, bounds_max{0.0f};  // of all positions
 };
 
+// How a scene file may reach outside itself.
+struct LoadOptions {
+  // External buffers and images must lie inside the scene file's folder (after resolving "." and
+  // ".."; the folder of a scene loaded from memory is base_dir, or the working directory when it is
+  // empty). A URI that leaves it (`../../etc/passwd`, an absolute path) fails the load unless this is
+  // set. Only regular files are ever read (never devices or FIFOs).
+  bool allow_outside_uris = false;
+};
+
 // Loads .gltf / .glb from a file. Throws clpt::Error naming the file and the field on bad input:
 // CLPT_ERROR_IO (missing/unreadable), CLPT_ERROR_PARSE (malformed, truncated),
 // CLPT_ERROR_UNSUPPORTED (extensionsRequired clpt lacks), CLPT_ERROR_INVALID_SCENE (NaN/Inf data,
 // out-of-range indices, absurd sizes).
-Scene load_gltf_file(const std::string& path);
+Scene load_gltf_file(const std::string& path, const LoadOptions& options = LoadOptions{});
 
 // Same from memory (glTF JSON or GLB, told apart by the "glTF" magic). base_dir may be empty.
 Scene load_gltf_memory(const void* data, size_t size, const std::string& base_dir,
-                       const std::string& name);
+                       const std::string& name, const LoadOptions& options = LoadOptions{});
 
 // The built-in default scene: the Cornell box (host/data/cornell_box.gltf, embedded).
 Scene load_default_scene();

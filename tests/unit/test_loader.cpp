@@ -652,7 +652,7 @@ TEST(Loader, AttributeErrorsNameTheAccessor) {
   d.mesh({quad_prim_with(d, ",\"TEXCOORD_0\":" + std::to_string(bad))});
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "TEXCOORD_0 of mesh 0 primitive 0", "VEC3 is not a valid type");
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "meshes[0].primitives[0].attributes.TEXCOORD_0", "VEC3 is not a valid type");
 
   const std::vector<float> nan_uv = {0, 0, 1, 0, std::nanf(""), 1, 0, 1};
   Doc d2;
@@ -814,7 +814,7 @@ TEST(LoaderErrors, NanPosition) {
   d.mesh({Doc::prim(d.vec3(p))}, "Helmet");
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "test.gltf", "accessor 0", "POSITION", "'Helmet'",
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "test.gltf", "meshes[0].primitives[0].attributes.POSITION = accessors[0]", "mesh 'Helmet'",
                "element 2");
 }
 
@@ -824,7 +824,7 @@ TEST(LoaderErrors, IndexOutOfRange) {
   d.mesh({Doc::prim(pos, -1, d.indices({0, 1, 4}))});
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "accessor 1 (indices", "index 4", "4 vertices");
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "meshes[0].primitives[0].indices = accessors[1]", "index 4", "4 vertices");
 }
 
 TEST(LoaderErrors, AccessorPastBufferView) {
@@ -833,7 +833,7 @@ TEST(LoaderErrors, AccessorPastBufferView) {
   d.mesh({Doc::prim(d.accessor(view, 5126, 5, "VEC3"))});  // 5 × 12 bytes in a 48-byte view
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "accessor 0", "buffer view 0");
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "accessors[0]", "bufferViews[0]");
 }
 
 TEST(LoaderErrors, BufferViewPastBuffer) {
@@ -843,7 +843,7 @@ TEST(LoaderErrors, BufferViewPastBuffer) {
   d.mesh({Doc::prim(0)});
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "buffer view 0", "exceeds buffer 0");
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "bufferViews[0]", "exceeds buffers[0]");
 }
 
 TEST(LoaderErrors, UnsupportedComponentType) {
@@ -852,7 +852,7 @@ TEST(LoaderErrors, UnsupportedComponentType) {
   d.mesh({Doc::prim(d.accessor(d.view(p.data(), 48), 5125, 4, "VEC3"))}, "Helmet");
   d.node("\"mesh\":0");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "accessor 0 (POSITION of mesh 0 'Helmet' primitive 0)",
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "meshes[0].primitives[0].attributes.POSITION = accessors[0] (mesh 'Helmet')",
                "component type 5125");
 }
 
@@ -861,21 +861,21 @@ TEST(LoaderErrors, NodeCycle) {
   d.node("\"name\":\"a\",\"children\":[1]");
   d.node("\"name\":\"b\",\"children\":[0]", false);
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_PARSE, "node 0 'a'", "cycle");
+  EXPECT_ERROR(e, CLPT_ERROR_PARSE, "nodes[0] 'a'", "cycle");
 }
 
 TEST(LoaderErrors, MaterialFactorOutOfRange) {
   Doc d;
   d.materials.push_back("{\"name\":\"shiny\",\"pbrMetallicRoughness\":{\"roughnessFactor\":2}}");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "material 0 'shiny'", "roughnessFactor");
+  EXPECT_ERROR(e, CLPT_ERROR_INVALID_SCENE, "materials[0] 'shiny'", "roughnessFactor");
 }
 
 TEST(LoaderErrors, DanglingMeshReference) {
   Doc d;
   d.node("\"mesh\":3");
   const clpt::Error e = load_error(d.json());
-  EXPECT_ERROR(e, CLPT_ERROR_PARSE, "node 0", "mesh 3");
+  EXPECT_ERROR(e, CLPT_ERROR_PARSE, "nodes[0]", "meshes[3]");
 }
 
 // ---- Robustness: corrupted files fail with a clpt::Error or load a consistent scene ----

@@ -262,7 +262,7 @@ TEST(Materials, BadReferencesAreErrorsNamingTheField) {
     b.samplers.push_back("{\"wrapS\":1234}");
     b.textures[0].sampler = 0;
     const clpt::Error e = load_error(b.json());
-    EXPECT_MESSAGE(e, "sampler 0");
+    EXPECT_MESSAGE(e, "samplers[0]");
     EXPECT_MESSAGE(e, "wrapS 1234");
   }
   {

@@ -74,6 +74,9 @@ typedef struct clpt_context_options {
   const char* kernel_dir;
   /* Treat kernel compiler warnings as errors (-Werror). Also enabled by $CLPT_KERNEL_WERROR=1. */
   int kernel_werror;
+  /* Let scenes read external buffers and images outside their own folder ("../..", absolute
+   * URIs). Default 0: such a URI fails the load with CLPT_ERROR_IO naming the field. */
+  int allow_outside_uris;
 } clpt_context_options;
 
 /* Fills *options with the defaults (all NULL / 0). */
@@ -137,6 +140,21 @@ typedef struct clpt_scene_info {
   double bvh_sah_cost;              /* SAH cost of the built tree (traversal cost 1, triangle cost 1) */
   float bounds_min[3], bounds_max[3];
 } clpt_scene_info;
+
+/* What the scene uses, each a kernel feature (the kernel is specialised: features a scene lacks are
+ * compiled out): "emissive", "sun", "textures", "normal_maps", "alpha_mask", … Index 0…count−1. */
+CLPT_API uint32_t clpt_scene_feature_count(clpt_scene scene);
+CLPT_API const char* clpt_scene_feature(clpt_scene scene, uint32_t index);
+
+/* Device memory the scene's buffers take, in bytes (before the film). */
+typedef struct clpt_scene_memory {
+  uint64_t bvh;        /* BVH nodes */
+  uint64_t geometry;   /* triangle positions */
+  uint64_t shading;    /* per-triangle and per-vertex shading data, materials, emitters, lights */
+  uint64_t textures;   /* texels of every mip level and texture descriptors */
+  uint32_t texture_count, image_count, camera_count, pad0;
+} clpt_scene_memory;
+CLPT_API clpt_status clpt_scene_get_memory(clpt_scene scene, clpt_scene_memory* memory);
 
 /* Loads a .gltf or .glb file (the kind is told by its content). Textures are resolved relative to
  * the file. Errors name the file and the field. */
