@@ -195,7 +195,9 @@ bool clpt_box(const RayPre* r, float4 lo, float4 hi, float tbest, float* tnear) 
   const float tb = tbest + fabs(tbest) * CLPT_CULL_SLACK;
   tf = tb < tf ? tb : tf;
   *tnear = tn;
-  return tn <= tf;
+  /* tn = +Inf: every slab distance overflowed (an origin near FLT_MAX, a denormal direction). No
+   * triangle can be accepted at t = +Inf, so such a box is missed instead of visited. */
+  return tn <= tf && tn < INFINITY;
 }
 
 /* Intersects triangles [first, first + count); true when an any-hit query may stop. */

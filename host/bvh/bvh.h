@@ -78,9 +78,15 @@ bool intersect_triangle(const HostRay& ray, const TriangleGeom& tri, HostHit* hi
 // Closest hit / any hit through the BVH; triangles in leaf order. The closest hit is the smallest
 // t of any triangle (bit-identical to brute force and to kernels/intersect.cl); among triangles at
 // exactly that t the first visited wins. No hit: triangle = CLPT_INVALID_INDEX, t = ray.tmax.
+// `stats`, when given, counts the inner nodes visited and the triangles tested (the kernel's
+// traversal makes the same visits: its box and triangle tests are the same operations).
+struct TraversalStats {
+  uint64_t nodes = 0, triangles = 0;
+};
 HostHit intersect_closest(const Bvh& bvh, const std::vector<TriangleGeom>& triangles,
-                          const HostRay& ray);
-bool intersect_any(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray);
+                          const HostRay& ray, TraversalStats* stats = nullptr);
+bool intersect_any(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray,
+                   TraversalStats* stats = nullptr);
 
 // Brute force over all triangles (the reference the BVH is tested against).
 HostHit intersect_brute_force(const std::vector<TriangleGeom>& triangles, const HostRay& ray);

@@ -155,7 +155,9 @@ inline bool box(const RayPre& r, const BvhChild& c, float tbest, float* tnear) {
   const float tb = tbest + std::fabs(tbest) * kCullSlack;
   tf = tb < tf ? tb : tf;
   *tnear = tn;
-  return tn <= tf;
+  // tn = +Inf: every slab distance overflowed (an origin near FLT_MAX, a denormal direction). No
+  // triangle can be accepted at t = +Inf, so such a box is missed instead of visited.
+  return tn <= tf && tn < kInf;
 }
 
 // Nearest child first with an explicit stack of child slots (node·2 + child). Leaf children are
@@ -163,7 +165,8 @@ inline bool box(const RayPre& r, const BvhChild& c, float tbest, float* tnear) {
 // inner node, so a visit at inner level L (root 0) holds at most L entries and a push happens only
 // towards level ≤ depth: the stack never exceeds bvh.depth entries (bvh.h).
 template <bool kAny>
-bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit) {
+bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
+              TraversalStats* stats) {
   hit->t = ray.tmax;
   hit->u = hit->v = 0.0f;
   hit->triangle = CLPT_INVALID_INDEX;
@@ -183,6 +186,7 @@ bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostR
   // Intersects a leaf's triangles; for any-hit, true at the first hit.
   auto leaf = [&](const BvhChild& c) {
     assert(c.index + c.count <= tris.size());
+    if (stats) stats->triangles += c.count;
     for (uint32_t i = c.index; i < c.index + c.count; ++i) {
       if (triangle(r, tris[i], hit->t, hit)) {
         hit->triangle = i;
@@ -197,6 +201,7 @@ bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostR
   for (;;) {
     // ---- Inner node: both boxes, nearer first ----
     const BvhNode& nd = nodes[node];
+    if (stats) ++stats->nodes;
     float t0 = 0.0f, t1 = 0.0f;
     const bool h0 = nd.child[0].index != CLPT_INVALID_INDEX && box(r, nd.child[0], hit->t, &t0);
     const bool h1 = nd.child[1].index != CLPT_INVALID_INDEX && box(r, nd.child[1], hit->t, &t1);
@@ -251,15 +256,17 @@ bool intersect_triangle(const HostRay& ray, const TriangleGeom& tri, HostHit* hi
   return triangle(setup(ray), tri, hit->t, hit);
 }
 
-HostHit intersect_closest(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray) {
+HostHit intersect_closest(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray,
+                          TraversalStats* stats) {
   HostHit hit;
-  traverse<false>(bvh, triangles, ray, &hit);
+  traverse<false>(bvh, triangles, ray, &hit, stats);
   return hit;
 }
 
-bool intersect_any(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray) {
+bool intersect_any(const Bvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray,
+                   TraversalStats* stats) {
   HostHit hit;
-  return traverse<true>(bvh, triangles, ray, &hit);
+  return traverse<true>(bvh, triangles, ray, &hit, stats);
 }
 
 HostHit intersect_brute_force(const std::vector<TriangleGeom>& triangles, const HostRay& ray) {

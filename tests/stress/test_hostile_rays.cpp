@@ -7,7 +7,7 @@
 // that is the right answer for a finite ray, so "no hit" is required of invalid rays only). ctest
 // asserts termination and those answers; the long run (CLPT_STRESS_LONG=1) also asserts that a
 // batch of hostile rays costs at most 2.5× a batch of normal rays of the same count (device time,
-// OpenCL profiling events, best of 3): it fails today, see DISABLED_OverflowingSlabsDoNotWalkTheWholeTree.
+// OpenCL profiling events, best of 3): see OverflowingSlabsDoNotWalkTheWholeTree for the overflow case.
 #include <cfloat>
 #include <cmath>
 #include <functional>
@@ -194,17 +194,19 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
   }
 }
 
-// BUG (kernels/intersect.cl clpt_box, and its twin in host/bvh/traverse.cpp): a finite ray whose
-// slab distances all overflow to +Inf passes every box test (tn = tf = +Inf satisfies tn <= tf),
-// so it walks the whole tree and tests every triangle: rays from (FLT_MAX, FLT_MAX, FLT_MAX)
-// towards the scene measured 56× (closest) / 86× (any) the time of normal rays on PoCL, rays with
-// denormal direction components 29× / 40×. No triangle can be accepted at t = +Inf (acceptance is
-// t < tmax), so the fix is one condition: `return tn <= tf && tn < INFINITY;` in both box tests
-// (host and device stay bit-identical). Related, not fixed by it: rays from ~1e30 away (61× / 95×)
-// and rays whose hit lies near FLT_MAX (14×, the cull bound tbest·(1 + 2^-16) overflows) collapse
-// every box to the same t; advancing such a ray's origin to the root box's entry before the
-// traversal (and adding that distance back to t) would restore the culling.
-TEST(HostileRays, DISABLED_OverflowingSlabsDoNotWalkTheWholeTree) {
+// Fixed bug: a finite ray whose slab distances all overflow to +Inf passed every box test (tn = tf =
+// +Inf satisfies tn <= tf), so it walked the whole tree and tested every triangle: rays from
+// (FLT_MAX, FLT_MAX, FLT_MAX) towards the scene measured 56× (closest) / 86× (any) the time of
+// normal rays on PoCL, rays with denormal direction components 29× / 40×. No triangle can be
+// accepted at t = +Inf (acceptance is t < tmax), so both box tests (kernels/intersect.cl clpt_box,
+// host/bvh/traverse.cpp box) now also require tn < +Inf. The deterministic check counts the work on
+// the host reference traversal, whose box and triangle tests are the kernel's operations; the
+// device time ratio is printed, and asserted by the long (benchmark) run only.
+// Related, not fixed: rays from ~1e30 away (61× / 95×) and rays whose hit lies near FLT_MAX (14×,
+// the cull bound tbest·(1 + 2^-16) overflows) collapse every box to the same t; advancing such a
+// ray's origin to the root box's entry before the traversal (and adding that distance back to t)
+// would restore the culling.
+TEST(HostileRays, OverflowingSlabsDoNotWalkTheWholeTree) {
   STRESS_REQUIRE_DEVICE();
   std::vector<glm::vec3> p;
   std::vector<glm::uvec3> t;
@@ -218,14 +220,37 @@ TEST(HostileRays, DISABLED_OverflowingSlabsDoNotWalkTheWholeTree) {
   for (RayRecord& r : tiny)
     r.direction = clpt_float4{std::copysign(1e-45f, r.direction.x), std::copysign(1e-45f, r.direction.y),
                               std::copysign(1e-45f, r.direction.z), INFINITY};
+  // Work per ray on the host reference traversal: triangles tested and nodes visited.
+  auto work = [&](const std::vector<RayRecord>& rays, bool any) {
+    clpt::TraversalStats st;
+    for (const RayRecord& rr : rays) {
+      clpt::HostRay hr;
+      hr.origin = {rr.origin.x, rr.origin.y, rr.origin.z};
+      hr.direction = {rr.direction.x, rr.direction.y, rr.direction.z};
+      hr.tmin = rr.origin.w;
+      hr.tmax = rr.direction.w;
+      if (any) clpt::intersect_any(sc.bvh, sc.tris, hr, &st);
+      else clpt::intersect_closest(sc.bvh, sc.tris, hr, &st);
+    }
+    return double(st.triangles + st.nodes) / double(rays.size());
+  };
+  for (bool any : {false, true}) {
+    const double w_normal = work(normal, any), w_far = work(far, any), w_tiny = work(tiny, any);
+    std::printf("%s: nodes + triangles per ray: normal %.1f, origin +FLT_MAX %.1f, denormal direction %.1f\n",
+                any ? "any hit" : "closest hit", w_normal, w_far, w_tiny);
+    EXPECT_LE(w_far, 2.5 * w_normal) << (any ? "any hit" : "closest hit");
+    EXPECT_LE(w_tiny, 2.5 * w_normal) << (any ? "any hit" : "closest hit");
+  }
   double t_normal = 0, t_far = 0, t_tiny = 0;
   dev->closest(normal, &t_normal, 5);
   dev->closest(far, &t_far, 5);
   dev->closest(tiny, &t_tiny, 5);
-  std::printf("closest-hit time / normal rays: origin +FLT_MAX %.1f, denormal direction %.1f\n", t_far / t_normal,
-              t_tiny / t_normal);
-  EXPECT_LE(t_far / t_normal, 2.5);
-  EXPECT_LE(t_tiny / t_normal, 2.5);
+  std::printf("closest-hit device time / normal rays: origin +FLT_MAX %.2f, denormal direction %.2f\n",
+              t_far / t_normal, t_tiny / t_normal);
+  if (stress::long_mode()) {
+    EXPECT_LE(t_far / t_normal, 2.5);
+    EXPECT_LE(t_tiny / t_normal, 2.5);
+  }
 }
 
 }  // namespace
