@@ -96,11 +96,12 @@ void write_scene_with_buffer_uri(const std::filesystem::path& dir, const std::st
     return c == '+' ? 62 : c == '/' ? 63 : -1;
   };
   std::string bin;
-  int acc = 0, bits = 0;
+  uint32_t acc = 0;
+  int bits = 0;
   for (char c : b64) {
     const int v = val(c);
     if (v < 0) continue;
-    acc = (acc << 6) | v;
+    acc = ((acc << 6) | uint32_t(v)) & 0xffffffu;
     bits += 6;
     if (bits >= 8) {
       bits -= 8;
