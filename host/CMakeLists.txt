@@ -31,9 +31,31 @@ clpt_embed(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp kEmbeddedKernels ${k
 set(ddir ${CMAKE_CURRENT_SOURCE_DIR}/data)
 clpt_embed(${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp kEmbeddedData ${ddir} ${ddir}/*.gltf)
 
+# Kernel headers generated at build time, never committed: the directional-albedo tables of the
+# glTF BRDF's multiple-scattering compensation (host/tools/gen_ms_tables.cpp, ~1 s). They are
+# embedded as kGeneratedKernels, which the kernel source lookup also serves when kernels come from
+# a directory (CLPT_KERNEL_DIR; host/device/kernel_sources.cpp).
+add_executable(clpt_gen_ms_tables tools/gen_ms_tables.cpp)
+target_link_libraries(clpt_gen_ms_tables PRIVATE clpt_warnings)
+set(gdir ${CMAKE_CURRENT_BINARY_DIR}/generated_kernels)
+add_custom_command(
+  OUTPUT ${gdir}/generated/ms_tables.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gdir}/generated
+  COMMAND clpt_gen_ms_tables ${gdir}/generated/ms_tables.h
+  DEPENDS clpt_gen_ms_tables
+  COMMENT "Generating the multiple-scattering albedo tables" VERBATIM)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_generated_kernels.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/embedded_generated_kernels.cpp
+          -DBASE_DIR=${gdir} -DSYMBOL=kGeneratedKernels "-DFILES=generated/ms_tables.h"
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${gdir}/generated/ms_tables.h ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding kGeneratedKernels" VERBATIM)
+
 # ---- Stages ----
 clpt_module(clpt_core core ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
-            ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp)
+            ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
+            ${CMAKE_CURRENT_BINARY_DIR}/embedded_generated_kernels.cpp)
 target_link_libraries(clpt_core PUBLIC glm::glm)
 if(CLPT_KERNEL_DIR_DEFAULT)
   target_compile_definitions(clpt_core PRIVATE CLPT_KERNEL_DIR_DEFAULT="${CLPT_KERNEL_DIR_DEFAULT}")
@@ -43,7 +65,7 @@ clpt_module(clpt_bvh bvh)
 target_link_libraries(clpt_bvh PUBLIC clpt_core)
 
 clpt_module(clpt_scene scene)
-target_link_libraries(clpt_scene PUBLIC clpt_core clpt_bvh PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB)
+target_link_libraries(clpt_scene PUBLIC clpt_core clpt_bvh PRIVATE clpt_film TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB)
 
 clpt_module(clpt_film film)
 target_link_libraries(clpt_film PUBLIC clpt_core PRIVATE tinyexr::tinyexr PkgConfig::STB)

@@ -1,11 +1,45 @@
-/* kernels/bsdf_gltf.cl — the glTF 2.0 metallic-roughness BRDF (specification, Appendix B).
+/* kernels/bsdf_gltf.cl — the glTF 2.0 metallic-roughness BRDF (specification, Appendix B), with
+ * optional multiple-scattering energy compensation.
  *
+ * Off (flags without CLPT_RENDER_ENERGY_COMPENSATION): exactly the specification's formula,
  *   f = (1 − metallic)·(1 − F_d(V·H))·baseColor/π                      (diffuse, Lambert)
  *     + F(V·H)·Vis·D                                                    (specular, GGX)
  *   F   = F0 + (1 − F0)(1 − |V·H|)^5,  F0 = mix(0.04, baseColor, metallic)   (Schlick)
  *   F_d = the same with F0 = 0.04 (the dielectric layer's Fresnel weighting the diffuse base)
  *   D   = α² / (π ((N·H)²(α² − 1) + 1)²),  α = roughness²
  *   Vis = G2 / (4 |N·L| |N·V|), height-correlated Smith.
+ * It is reciprocal, and not energy conserving: a white metal loses what single-scattering GGX
+ * loses, the light the microsurface shadows after one reflection (1 − E1(μo): 69 % at roughness 1
+ * and normal incidence), and for a white dielectric the diffuse base's (1 − F_d(V·H)) weight, taken
+ * at the half vector of each wi, is not what the specular layer leaves: it reflects 0.97 at
+ * roughness 1, and gains energy at grazing view at low roughness (1.59 at 85°, roughness 0).
+ * (tests/unit/test_bsdf.cpp, WhiteFurnaceWithAndWithoutCompensation; tests/bench/RESULTS.md.)
+ *
+ * On (the default): the same two layers, each made energy conserving with the albedo tables that
+ * the build generates (host/tools/gen_ms_tables.cpp → generated/ms_tables.h; μ = cos θ):
+ *   specular: F·Vis·D is scaled per layer by Turquin 2019 ("Practical multiple scattering
+ *     compensation for microfacet models"): 1 + F0 (1/E1(μo) − 1), E1 the F = 1 directional
+ *     albedo. With F0 = 1 the lobe's albedo is then exactly 1 at every angle and roughness; with
+ *     colour, the extra energy is F0-tinted (multiple bounces saturate a metal's colour). The
+ *     metal layer uses F0 = baseColor, the dielectric layer F0 = 0.04:
+ *       spec = Vis·D·[(1 − m)·F_d(V·H)·(1 + 0.04 k) + m·F_b(V·H)·(1 + baseColor·k)],
+ *       k = 1/E1(μo) − 1, F_b = Schlick with F0 = baseColor;
+ *   diffuse: the base receives only what the dielectric layer does not reflect,
+ *       (1 − m)·baseColor/π · (1 − Es(μo))(1 − Es(μi)) / (1 − EsAvg),
+ *     Es the (compensated) albedo of the F0 = 0.04 layer and EsAvg its cosine-weighted average
+ *     (of the same interpolant, so the normalisation is exact): ∫ diffuse cos dωi =
+ *     (1 − m)·baseColor·(1 − Es(μo)), and a white dielectric reflects exactly Es + (1 − Es) = 1.
+ *     This factor is symmetric in (μo, μi), so the diffuse term stays reciprocal.
+ * Why Turquin's scaling rather than Kulla & Conty 2017's separate lobe
+ * (1 − E(μo))(1 − E(μi)) / (π (1 − E_avg)): the scaled lobe has the single-scattering lobe's
+ * shape, so the visible-normal sampler stays an exact, low-variance sampler for it and costs one
+ * table lookup. Kulla-Conty's lobe is diffuse-shaped and must be sampled by the cosine lobe, whose
+ * weight (1 − E(μi)) / (1 − E_avg) is heavy-tailed at low roughness, where 1 − E_avg → 0 and the
+ * loss sits at grazing μi (fireflies on near-mirror metals); its reciprocity is not needed by a
+ * path tracer that always evaluates f(wo = towards the camera, wi). The price: the specular term
+ * with compensation is reciprocal only up to the factor T(μo)/T(μi) (tests/unit/test_bsdf.cpp
+ * checks that identity). Cycles' Principled BSDF, the reference renderer here, also scales by
+ * albedo tables.
  *
  * Contract (one place, DESIGN.md): bsdf_eval returns f·|N·L| and the pdf of bsdf_sample choosing
  * that direction (solid angle); bsdf_sample returns the direction, its pdf and the weight
@@ -14,12 +48,15 @@
  * `flags` are the render settings (CLPT_RENDER_*, RenderParams.flags).
  *
  * Sampling: a mixture of GGX visible normals (Heitz 2018, "Sampling the GGX Distribution of Visible
- * Normals") and cosine-weighted diffuse, chosen by an estimate of each lobe's albedo; the pdf is the
- * mixture's, so the weight is the one-sample balance-heuristic estimator of both lobes. */
+ * Normals") and cosine-weighted diffuse, chosen by an estimate of each lobe's albedo (with
+ * compensation, the tables' albedos); the pdf is the mixture's, so the weight is the one-sample
+ * balance-heuristic estimator of both lobes. Compensation adds no lobe of a new shape, so these two
+ * keep covering f wherever it is > 0. */
 #ifndef CLPT_BSDF_GLTF_CL
 #define CLPT_BSDF_GLTF_CL
 
 #include "common.h"
+#include "generated/ms_tables.h"
 
 /* Below this α the GGX lobe is numerically a mirror: keep α² representable and D finite. */
 #define CLPT_MIN_ALPHA 1.0e-3f
@@ -58,23 +95,100 @@ float ggx_vis(float n_dot_l, float n_dot_v, float alpha) {
   return 0.5f / (gv + gl);
 }
 
-/* Probability of sampling the specular lobe: its Fresnel weight at the view angle against the
- * diffuse albedo. When the diffuse lobe is exactly zero (metal, or black base) it is never chosen;
- * otherwise both lobes keep at least 10 % so neither lobe's support is missed. */
-float gltf_specular_probability(const Material* m, float n_dot_v) {
-  float3 base = xyz(m->base_color);
-  float3 f0 = mix((float3)(0.04f), base, m->metallic);
-  float fw = schlick_weight(n_dot_v);
-  float ws = luminance(f0 + (1.0f - f0) * fw);
-  float wd = (1.0f - m->metallic) * luminance(base) * (1.0f - (0.04f + 0.96f * fw));
+/* ---- Albedo tables (generated/ms_tables.h) ---- */
+
+/* Bilinear lookup of a CLPT_MS_TABLE_SIZE² table: rows roughness (0…1), columns sqrt(cos θ)
+ * (0…1), the generator's grid. fmax/fmin also turn a NaN input into 0. */
+float ms_table(__constant const float* table, float cos_theta, float roughness) {
+  const int n = CLPT_MS_TABLE_SIZE;
+  float x = sqrt(fmin(fmax(cos_theta, 0.0f), 1.0f)) * (float)(n - 1);
+  float y = fmin(fmax(roughness, 0.0f), 1.0f) * (float)(n - 1);
+  int i = min((int)x, n - 2);
+  int j = min((int)y, n - 2);
+  float tx = x - (float)i;
+  float ty = y - (float)j;
+  __constant const float* r0 = table + j * n + i;
+  __constant const float* r1 = r0 + n;
+  return mix(mix(r0[0], r0[1], tx), mix(r1[0], r1[1], tx), ty);
+}
+
+/* Linear lookup of a per-roughness table. */
+float ms_row(__constant const float* table, float roughness) {
+  const int n = CLPT_MS_TABLE_SIZE;
+  float y = fmin(fmax(roughness, 0.0f), 1.0f) * (float)(n - 1);
+  int j = min((int)y, n - 2);
+  return mix(table[j], table[j + 1], y - (float)j);
+}
+
+/* Single-scattering albedo of the GGX lobe with F = 1. */
+float ms_e1(float cos_theta, float roughness) { return ms_table(clpt_ms_e1, cos_theta, roughness); }
+
+/* Compensated albedo of the F0 = 0.04 specular layer, and its cosine-weighted average. */
+float ms_espec(float cos_theta, float roughness) {
+  return ms_table(clpt_ms_espec, cos_theta, roughness);
+}
+float ms_espec_avg(float roughness) { return ms_row(clpt_ms_espec_avg, roughness); }
+
+/* ---- Per-(material, wo) setup shared by eval and sample ---- */
+
+typedef struct GltfLobes {
+  float3 base;
+  float metallic;
+  float roughness;
+  float alpha;
+  float n_dot_v;
+  bool compensate; /* CLPT_RENDER_ENERGY_COMPENSATION */
+  float k;         /* compensation: 1/E1(μo) − 1 (Turquin's specular scaling is 1 + F0·k) */
+  float es_o;      /* compensation: Es(μo) */
+  float diffuse_norm; /* compensation: (1 − Es(μo)) / (1 − EsAvg) */
+  float p_spec;    /* probability of sampling the visible-normal lobe */
+} GltfLobes;
+
+/* Probability of sampling the specular lobe: its albedo against the diffuse albedo at the view
+ * angle. When the diffuse lobe is exactly zero (metal, or black base) it is never chosen;
+ * otherwise both lobes keep at least 10 % so neither lobe's support is missed. Off: Schlick's
+ * Fresnel at N·V estimates both albedos. On: the tables give the dielectric layer's albedo Es(μo)
+ * and the diffuse base's (1 − Es(μo))·baseColor exactly; the metal layer is estimated by F(N·V)
+ * (its compensated albedo is F0 at F0 = 1, a little above F(N·V) otherwise). */
+float gltf_specular_probability(const GltfLobes* l) {
+  float3 base = l->base;
+  float fw = schlick_weight(l->n_dot_v);
+  float ws, wd;
+  if (l->compensate) {
+    float metal = luminance(base + (1.0f - base) * fw);
+    ws = (1.0f - l->metallic) * l->es_o + l->metallic * metal;
+    wd = (1.0f - l->metallic) * luminance(base) * (1.0f - l->es_o);
+  } else {
+    float3 f0 = mix((float3)(0.04f), base, l->metallic);
+    ws = luminance(f0 + (1.0f - f0) * fw);
+    wd = (1.0f - l->metallic) * luminance(base) * (1.0f - (0.04f + 0.96f * fw));
+  }
   if (wd <= 0.0f) return 1.0f;
   return clamp(ws / (ws + wd), 0.1f, 0.9f);
 }
 
-/* f·|N·L| and the sampling pdf for wi. */
-float3 gltf_bsdf_eval(const Material* m, uint flags, float3 n, float3 wo, float3 wi, float* pdf) {
+void gltf_lobes_setup(const Material* m, uint flags, float n_dot_v, GltfLobes* l) {
+  l->base = xyz(m->base_color);
+  l->metallic = m->metallic;
+  l->roughness = m->roughness;
+  l->alpha = gltf_alpha(m->roughness);
+  l->n_dot_v = n_dot_v;
+  l->compensate = (flags & CLPT_RENDER_ENERGY_COMPENSATION) != 0u;
+  l->k = 0.0f;
+  l->es_o = 0.0f;
+  l->diffuse_norm = 0.0f;
+  if (l->compensate) {
+    l->k = 1.0f / ms_e1(n_dot_v, m->roughness) - 1.0f;
+    l->es_o = ms_espec(n_dot_v, m->roughness);
+    l->diffuse_norm = (1.0f - l->es_o) / (1.0f - ms_espec_avg(m->roughness));
+  }
+  l->p_spec = gltf_specular_probability(l);
+}
+
+/* f·|N·L| and the sampling pdf for wi, given the setup for wo. */
+float3 gltf_lobes_eval(const GltfLobes* l, float3 n, float3 wo, float3 wi, float* pdf) {
   *pdf = 0.0f;
-  float n_dot_v = dot(n, wo);
+  float n_dot_v = l->n_dot_v;
   float n_dot_l = dot(n, wi);
   if (n_dot_v <= 0.0f || n_dot_l <= 0.0f) return (float3)(0.0f);
   float3 h = wo + wi;
@@ -84,20 +198,41 @@ float3 gltf_bsdf_eval(const Material* m, uint flags, float3 n, float3 wo, float3
   float n_dot_h = clamp(dot(n, h), 0.0f, 1.0f);
   float v_dot_h = clamp(dot(wo, h), 0.0f, 1.0f);
 
-  float alpha = gltf_alpha(m->roughness);
-  float3 base = xyz(m->base_color);
-  float3 f0 = mix((float3)(0.04f), base, m->metallic);
+  float alpha = l->alpha;
+  float3 base = l->base;
+  float metallic = l->metallic;
   float fw = schlick_weight(v_dot_h);
-  float3 fresnel = f0 + (1.0f - f0) * fw;
   float d = ggx_d(n_dot_h, alpha);
-  float3 specular = fresnel * (ggx_vis(n_dot_l, n_dot_v, alpha) * d);
-  float3 diffuse = ((1.0f - m->metallic) * (1.0f - (0.04f + 0.96f * fw)) * CLPT_INV_PI) * base;
+  float ss = ggx_vis(n_dot_l, n_dot_v, alpha) * d;
+  float3 specular, diffuse;
+  if (l->compensate) {
+    float f_d = 0.04f + 0.96f * fw;
+    float3 f_b = base + (1.0f - base) * fw;
+    specular = ss * ((1.0f - metallic) * f_d * (1.0f + 0.04f * l->k) +
+                     metallic * f_b * (1.0f + base * l->k));
+    float weight = l->diffuse_norm * (1.0f - ms_espec(n_dot_l, l->roughness));
+    diffuse = ((1.0f - metallic) * weight * CLPT_INV_PI) * base;
+  } else {
+    float3 f0 = mix((float3)(0.04f), base, metallic);
+    specular = (f0 + (1.0f - f0) * fw) * ss;
+    diffuse = ((1.0f - metallic) * (1.0f - (0.04f + 0.96f * fw)) * CLPT_INV_PI) * base;
+  }
 
-  float p_spec = gltf_specular_probability(m, n_dot_v);
+  float p_spec = l->p_spec;
   float pdf_spec = d * ggx_g1(n_dot_v, alpha) / (4.0f * n_dot_v);
   float pdf_diff = n_dot_l * CLPT_INV_PI;
   *pdf = p_spec * pdf_spec + (1.0f - p_spec) * pdf_diff;
   return (specular + diffuse) * n_dot_l;
+}
+
+/* f·|N·L| and the sampling pdf for wi. */
+float3 gltf_bsdf_eval(const Material* m, uint flags, float3 n, float3 wo, float3 wi, float* pdf) {
+  *pdf = 0.0f;
+  float n_dot_v = dot(n, wo);
+  if (n_dot_v <= 0.0f || dot(n, wi) <= 0.0f) return (float3)(0.0f);
+  GltfLobes l;
+  gltf_lobes_setup(m, flags, n_dot_v, &l);
+  return gltf_lobes_eval(&l, n, wo, wi, pdf);
 }
 
 /* Heitz 2018: a visible normal for view direction v (local frame, v.z > 0). */
@@ -124,25 +259,26 @@ bool gltf_bsdf_sample(const Material* m, uint flags, float3 n, float3 wo, float 
   s->weight = (float3)(0.0f);
   float n_dot_v = dot(n, wo);
   if (n_dot_v <= 0.0f) return false;
+  GltfLobes l;
+  gltf_lobes_setup(m, flags, n_dot_v, &l);
   float3 t, b;
   make_basis(n, &t, &b);
-  float p_spec = gltf_specular_probability(m, n_dot_v);
   float3 wi;
-  if (u_lobe < p_spec) {
+  if (u_lobe < l.p_spec) {
     float3 v = to_local(wo, t, b, n);
-    float3 h = ggx_sample_visible_normal(v, gltf_alpha(m->roughness), u0, u1);
-    float3 l = 2.0f * dot(v, h) * h - v;
-    wi = from_local(l, t, b, n);
+    float3 h = ggx_sample_visible_normal(v, l.alpha, u0, u1);
+    float3 lv = 2.0f * dot(v, h) * h - v;
+    wi = from_local(lv, t, b, n);
   } else {
     /* Cosine-weighted hemisphere by concentric-free polar mapping (pdf cosθ/π). */
     float r = sqrt(u0);
     float phi = 2.0f * CLPT_PI * u1;
-    float3 l = (float3)(r * cos(phi), r * sin(phi), sqrt(fmax(0.0f, 1.0f - u0)));
-    wi = from_local(l, t, b, n);
+    float3 lv = (float3)(r * cos(phi), r * sin(phi), sqrt(fmax(0.0f, 1.0f - u0)));
+    wi = from_local(lv, t, b, n);
   }
   wi = normalize(wi);
   float pdf;
-  float3 f_cos = gltf_bsdf_eval(m, flags, n, wo, wi, &pdf);
+  float3 f_cos = gltf_lobes_eval(&l, n, wo, wi, &pdf);
   if (!(pdf > 0.0f)) return false;
   s->wi = wi;
   s->pdf = pdf;

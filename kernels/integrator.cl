@@ -2,12 +2,18 @@
  * launch, sums added into the film.
  *
  * Per path vertex: emission found by the ray (MIS-weighted against light sampling), next-event
- * estimation of the sun (delta: no MIS) and of emissive triangles (power heuristic), BSDF sampling
- * for the next direction, Russian roulette. `max_depth` counts the scattering vertices whose
+ * estimation with one shadow ray per light type — the sun (a delta light, or a cone with MIS:
+ * light_sun.cl), emissive triangles (power-weighted, MIS: light_emissive.cl), the environment map
+ * (importance-sampled, MIS: light_env.cl), one point/spot light chosen by power (delta:
+ * light_punctual.cl) — then BSDF sampling for the next direction and Russian roulette. Every
+ * vertex draws the same sample dimensions in the same order, whatever lights the scene has (a
+ * low-discrepancy sampler needs that). `max_depth` counts the scattering vertices whose
  * lighting is computed: 0 shows emitters seen directly, 1 is direct lighting, and so on.
+ * Rays that escape see the environment map (else the constant `background`) and the sun's disc.
  *
  * Features absent from a scene are compiled out by the host's -D options (CLPT_HAS_SUN,
- * CLPT_HAS_EMISSIVE, CLPT_HAS_VERTEX_NORMALS, and the material features of kernels/material.cl:
+ * CLPT_HAS_EMISSIVE, CLPT_HAS_ENVIRONMENT, CLPT_HAS_PUNCTUAL, CLPT_HAS_VERTEX_NORMALS, and the
+ * material features of kernels/material.cl:
  * textures, normal maps, vertex colours, alpha MASK / BLEND, single-sided); settings users change
  * live in RenderParams. Paths carry a ray cone for the texture LOD (kernels/material.cl). */
 #include "common.h"
@@ -17,6 +23,9 @@
 #include "camera.cl"
 #include "bsdf_gltf.cl"
 #include "light_emissive.cl"
+#include "light_env.cl"
+#include "light_punctual.cl"
+#include "light_sun.cl"
 
 #ifdef CLPT_HIT_FILTER
 #define CLPT_TRACE_FILTER , &filter
@@ -54,10 +63,47 @@ RayCone camera_cone(__constant const Camera* cam, uint height) {
   return c;
 }
 
+/* The light buffers a path samples. */
+typedef struct Lights {
+  __global const EmissiveTriangle* emitters;
+  __global const PunctualLight* punctual;
+  EnvLight env;
+} Lights;
+
+/* Radiance that a ray escaping along unit `dir` finds: the environment (else the constant
+ * background) and the sun's disc, each MIS-weighted against its light sampling when the ray was
+ * BSDF-sampled with density bsdf_pdf (0: a camera ray, weight 1). */
+float3 escaped_radiance(__constant const RenderParams* params, const Lights* lights, float3 dir,
+                        float bsdf_pdf) {
+  float3 le;
+#ifdef CLPT_HAS_ENVIRONMENT
+  if (lights->env.width > 0u) {
+    le = env_radiance(&lights->env, dir);
+    if (bsdf_pdf > 0.0f) le *= mis_power(bsdf_pdf, env_pdf(&lights->env, dir));
+  } else {
+    le = xyz(params->background);
+  }
+#else
+  (void)lights;
+  le = xyz(params->background);
+#endif
+#ifdef CLPT_HAS_SUN
+  const float omc = params->sun_one_minus_cos;
+  if (omc > 0.0f && sun_cone_contains(xyz(params->sun_direction), omc, dir)) {
+    float3 ls = sun_disc_radiance(xyz(params->sun_radiance), omc);
+    if (bsdf_pdf > 0.0f) ls *= mis_power(bsdf_pdf, sun_cone_pdf(omc));
+    le += ls;
+  }
+#endif
+  return le;
+}
+
 /* ---- One path ---- */
 float4 trace_path(__constant const RenderParams* params, __global const BvhNode* nodes,
-                  const SceneBuffers* scene, __global const EmissiveTriangle* emitters, uint px,
-                  uint py, uint sample_index) {
+                  const SceneBuffers* scene, const Lights* lights, uint px, uint py,
+                  uint sample_index) {
+  __global const EmissiveTriangle* emitters = lights->emitters;
+  (void)emitters;
   __global const TriangleGeom* tris = scene->tris;
   Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
   float jx = sampler_next(&smp);
@@ -91,7 +137,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
       /* A transparent film shows no environment where camera rays escape (alpha 0 there); the
        * environment still lights everything the camera sees. */
       if (depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
-        radiance += throughput * xyz(params->background);
+        radiance += throughput * escaped_radiance(params, lights, ray.direction, prev_bsdf_pdf);
       break;
     }
     if (depth == 0) alpha = 1.0f;
@@ -135,32 +181,111 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     here.width = cone_w;
     here.spread = cone.spread;
 
-    /* ---- Sun: a delta light, sampled only here ---- */
+    /* Every light's sample numbers, drawn whether or not the scene has the light (fixed
+     * dimensions per vertex). Two-dimensional samples come from one Sobol pair each
+     * (sampler_next_2d starts at an even dimension); the 1D choices are paired too: punctual
+     * light with emitter pick, BSDF lobe with Russian roulette. */
+    const float2 u_sun = sampler_next_2d(&smp);
+    const float2 u_env = sampler_next_2d(&smp);
+    const float2 u_picks = sampler_next_2d(&smp);
+    const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
+    const float u_env0 = u_env.x, u_env1 = u_env.y;
+    const float u_punctual = u_picks.x;
+    (void)u_sun0;
+    (void)u_sun1;
+    (void)u_env0;
+    (void)u_env1;
+    (void)u_punctual;
+
+    /* ---- Sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays) ---- */
 #ifdef CLPT_HAS_SUN
     {
-      float3 wi = xyz(params->sun_direction);
+      const float omc = params->sun_one_minus_cos;
+      const float3 axis = xyz(params->sun_direction);
+      float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
       if (dot(ng, wi) > 0.0f) {
-        float pdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf);
+        float pdf_bsdf;
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
         if (max_component(f_cos) > 0.0f) {
           Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
 #ifdef CLPT_HIT_FILTER
           filter.seed = hash_u32(seed_sun + 0x2545f491u);
           filter.cone = here;
 #endif
+          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
+            if (omc > 0.0f) {
+              const float pdf_light = sun_cone_pdf(omc);
+              radiance += throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
+                          (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+            } else {
+              radiance += throughput * f_cos * xyz(params->sun_radiance);
+            }
+          }
+        }
+      }
+    }
+#endif
+
+    /* ---- Environment map: importance-sampled, MIS against BSDF rays ---- */
+#ifdef CLPT_HAS_ENVIRONMENT
+    {
+      float3 wi, le;
+      float pdf_light;
+      if (lights->env.width > 0u &&
+          env_sample(&lights->env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
+          max_component(le) > 0.0f) {
+        float pdf_bsdf;
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+        if (max_component(f_cos) > 0.0f) {
+          Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
+#ifdef CLPT_HIT_FILTER
+          filter.seed = hash_u32(seed_sun + 0x68bc21ebu);
+          filter.cone = here;
+#endif
           if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
-            radiance += throughput * f_cos * xyz(params->sun_radiance);
+            radiance += throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+        }
+      }
+    }
+#endif
+
+    /* ---- Point and spot lights: one chosen by power, delta (NEE only) ---- */
+#ifdef CLPT_HAS_PUNCTUAL
+    if (params->punctual_count > 0u) {
+      PunctualSample ps;
+      if (sample_punctual(lights->punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
+        const float3 to_light = ps.position - sh.position;
+        const float3 wi = normalize(to_light);
+        if (dot(ng, wi) > 0.0f) {
+          float pdf_bsdf;
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+          if (max_component(f_cos) > 0.0f) {
+            /* The shadow ray ends at the light (t = 1 along the unnormalised direction). */
+            Ray shadow = spawn_ray(sh.position, ng, wi, 1.0f);
+            shadow.direction = ps.position - shadow.origin;
+#ifdef CLPT_HIT_FILTER
+            filter.seed = hash_u32(seed_light + 0x5bd1e995u);
+            filter.cone = here;
+#endif
+            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
+              radiance += throughput * f_cos * ps.radiance;
+          }
         }
       }
     }
 #endif
 
     /* ---- Emissive triangles: next-event estimation with MIS ---- */
+    const float u_pick = u_picks.y;
+    const float2 u_em = sampler_next_2d(&smp);
+    const float u_em0 = u_em.x;
+    const float u_em1 = u_em.y;
+    (void)u_pick;
+    (void)u_em0;
+    (void)u_em1;
 #ifdef CLPT_HAS_EMISSIVE
     if (params->emissive_count > 0u) {
-      float u_pick = sampler_next(&smp);
-      float u0 = sampler_next(&smp);
-      float u1 = sampler_next(&smp);
+      const float u0 = u_em0, u1 = u_em1;
       LightSample ls;
       if (sample_emissive(emitters, params->emissive_count, tris, scene->shade, scene->materials,
                           params->emissive_total_power, sh.position, u_pick, u0, u1, &ls) &&
@@ -212,9 +337,11 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 #endif
 
     /* ---- Continue the path: BSDF sampling ---- */
-    float u_lobe = sampler_next(&smp);
-    float u0 = sampler_next(&smp);
-    float u1 = sampler_next(&smp);
+    const float2 u_lobe_rr = sampler_next_2d(&smp);
+    const float2 u_dir = sampler_next_2d(&smp);
+    float u_lobe = u_lobe_rr.x;
+    float u0 = u_dir.x;
+    float u1 = u_dir.y;
     BsdfSample bs;
     if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) break;
     if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
@@ -225,7 +352,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     cone.spread += 2.0f * gltf_alpha(mat.roughness);
 
     /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
-    float u_rr = sampler_next(&smp);
+    float u_rr = u_lobe_rr.y;
     if (depth >= 2u) {
       float survive = fmin(max_component(throughput), 0.95f);
       if (!(u_rr < survive)) break;
@@ -247,7 +374,9 @@ __kernel void render(__constant const RenderParams* params, __global const BvhNo
                      __global const uint2* colors, __global const Material* materials,
                      __global const Texture* textures, __global const TextureLevel* texture_levels,
                      __global const uint* texels, __global const EmissiveTriangle* emitters,
-                     __global float4* film_sum, __global uint* film_count) {
+                     __global const PunctualLight* punctual, __global const float4* env_texels,
+                     __global const float* env_cdf, __global float4* film_sum,
+                     __global uint* film_count) {
   uint px = (uint)get_global_id(0);
   uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
@@ -263,9 +392,13 @@ __kernel void render(__constant const RenderParams* params, __global const BvhNo
   scene.tex.textures = textures;
   scene.tex.levels = texture_levels;
   scene.tex.texels = texels;
+  Lights lights;
+  lights.emitters = emitters;
+  lights.punctual = punctual;
+  lights.env = env_light(params, env_texels, env_cdf);
   float4 sum = (float4)(0.0f);
   for (uint i = 0; i < params->sample_count; ++i)
-    sum += trace_path(params, nodes, &scene, emitters, px, py, params->sample_begin + i);
+    sum += trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i);
   uint pixel = py * params->width + px;
   film_sum[pixel] += sum;
   film_count[pixel] += params->sample_count;

@@ -5,6 +5,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace clpt_test {
@@ -77,22 +78,38 @@ inline BatchImage batch_statistics(const std::vector<std::vector<float>>& batche
   return out;
 }
 
+// Floors the variance of a test image's mean at the reference's per-sample variance scaled to the
+// test's sample count: var_test ≥ var_ref_of_mean · n_ref / n_test. Batch variances of skewed pixel
+// distributions (rare bright paths) are low exactly when the bright samples are missing, which
+// makes the batch t-test reject such pixels too often; Mitsuba's test_renders.py uses the
+// reference's variance for that reason. Conservative where the test samples better than the
+// reference's independent sampler.
+inline void floor_variance(BatchImage* test, const BatchImage& ref, double n_ref, double n_test) {
+  for (size_t i = 0; i < test->var_of_mean.size() && i < ref.var_of_mean.size(); ++i)
+    test->var_of_mean[i] = std::max(test->var_of_mean[i], ref.var_of_mean[i] * n_ref / n_test);
+}
+
 struct ZTestResult {
   size_t tested = 0;      // pixels with variance (constant pixels that agree exactly pass)
   size_t failed = 0;      // pixels with p < Šidák-corrected alpha in any colour channel
   double pass_fraction = 1.0;
   double min_p = 1.0;
+  std::vector<float> pixel_t;          // per pixel: the tested channel's t with the largest |t|
+  std::vector<uint8_t> pixel_failed;   // per pixel: 1 where it failed (for error images)
 };
 
-// Per pixel: Welch's t-test on each colour channel (alpha ignored); a pixel fails if any channel's
-// p-value is below alpha corrected by Šidák for the number of pixels × 3 channels.
-inline ZTestResult z_test(const BatchImage& a, const BatchImage& b, double alpha = 0.01) {
+// Per pixel: Welch's t-test on each colour channel (alpha ignored; `channels` = 4 tests it too); a
+// pixel fails if any channel's p-value is below alpha corrected by Šidák for pixels × channels.
+inline ZTestResult z_test(const BatchImage& a, const BatchImage& b, double alpha = 0.01,
+                          int channels = 3) {
   ZTestResult r;
   size_t pixels = a.mean.size() / 4;
-  double corrected = 1.0 - std::pow(1.0 - alpha, 1.0 / double(pixels * 3));
+  r.pixel_t.assign(pixels, 0.0f);
+  r.pixel_failed.assign(pixels, 0);
+  double corrected = 1.0 - std::pow(1.0 - alpha, 1.0 / double(pixels * channels));
   for (size_t p = 0; p < pixels; ++p) {
     bool fail = false, any_var = false;
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < channels; ++c) {
       size_t i = p * 4 + c;
       double va = a.var_of_mean[i], vb = b.var_of_mean[i], diff = a.mean[i] - b.mean[i];
       if (va + vb <= 0.0) {
@@ -106,9 +123,11 @@ inline ZTestResult z_test(const BatchImage& a, const BatchImage& b, double alpha
       double pv = student_t_p_two_sided(t, std::max(1.0, dof));
       r.min_p = std::min(r.min_p, pv);
       if (pv < corrected) fail = true;
+      if (std::fabs(t) > std::fabs(r.pixel_t[p])) r.pixel_t[p] = float(t);
     }
     r.tested += any_var;
     r.failed += fail;
+    r.pixel_failed[p] = fail;
   }
   r.pass_fraction = pixels ? 1.0 - double(r.failed) / pixels : 1.0;
   return r;

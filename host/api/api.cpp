@@ -243,6 +243,7 @@ clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t dev
                                                    scene->packed, cfg);
     r->camera = scene->scene.camera;
     r->has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0;
+    r->sources = ctx->sources.get();
     r->sun = scene->scene.sun;
     *out = r.release();
   });
@@ -299,7 +300,7 @@ clpt_status clpt_renderer_get_stats(clpt_renderer r, clpt_render_stats* stats) {
 
 // ---- Images ----
 void clpt_image_settings_default(clpt_image_settings* s) {
-  if (s) *s = clpt_image_settings{0.0f, CLPT_TONEMAP_CLAMP, 0};
+  if (s) *s = clpt_image_settings{0.0f, CLPT_TONEMAP_CLAMP, 0, 0};
 }
 
 clpt_status clpt_tonemap_from_name(const char* name, clpt_tonemap* out) {
@@ -309,6 +310,7 @@ clpt_status clpt_tonemap_from_name(const char* name, clpt_tonemap* out) {
   if (n == "clamp" || n == "linear" || n == "none") *out = CLPT_TONEMAP_CLAMP;
   else if (n == "reinhard") *out = CLPT_TONEMAP_REINHARD;
   else if (n == "aces") *out = CLPT_TONEMAP_ACES;
+  else if (n == "agx") *out = CLPT_TONEMAP_AGX;
   else return CLPT_ERROR_INVALID_ARGUMENT;
   return CLPT_OK;
 }

@@ -10,6 +10,8 @@
 #include "clpt/clpt.h"
 #include "core/error.h"
 #include "device/device.h"
+#include "render/aov.h"
+#include "film/error_estimate.h"
 #include "render/renderer.h"
 #include "scene/pack.h"
 #include "scene/scene.h"
@@ -36,6 +38,10 @@ struct clpt_renderer_t {
   clpt::SceneCamera camera;  // as last set (the renderer keeps only the device form)
   bool has_sun = false;      // the kernel was built with sun code
   clpt::SceneSun sun;
+  // ---- host/api/api_film.cpp: AOVs and the error estimate ----
+  const clpt::KernelSources* sources = nullptr;  // the context's (it outlives its renderers)
+  std::unique_ptr<clpt::AovPass> aov;            // made at the first AOV request
+  clpt::ErrorHalves error;                       // the two half-films of the error estimate
 };
 
 namespace clpt_api {

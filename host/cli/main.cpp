@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -50,7 +51,12 @@ const char* kRenderHelp =
     "options:\n"
     "  -o, --output FILE    output image: .png (tonemapped sRGB), .exr (linear float), .pfm\n"
     "                       (linear float); default clpt.png\n"
-    "  --spp N              samples per pixel (default 256)\n"
+    "  --spp N              samples per pixel (default 256; with --time or --target-error and no\n"
+    "                       --spp: no limit)\n"
+    "  --time SECONDS       stop when the time is up (the image has the samples that finished)\n"
+    "  --target-error E     stop when the estimated relative MSE of the image (noise only, from two\n"
+    "                       half-films; the first of --spp, --time, --target-error wins) is below E;\n"
+    "                       prints the estimate it stopped at\n"
     "  --width W            image width in pixels (default 512)\n"
     "  --height H           image height in pixels (default 512)\n"
     "  --device D           gpu, cpu, an index from `clpt info`, or part of a device name\n"
@@ -58,9 +64,26 @@ const char* kRenderHelp =
     "  --seed S             random seed; the same seed gives the same image (default 0)\n"
     "  --max-depth D        maximum scattering events per path (default 16; 1 = direct light)\n"
     "  --exposure EV        exposure in stops for PNG output (default 0)\n"
-    "  --tonemap NAME       clamp, reinhard or aces for PNG output (default clamp)\n"
+    "  --tonemap NAME       PNG output curve (default linear): linear (clamp to [0,1]), reinhard\n"
+    "                       (x/(1+x)), aces (Narkowicz's 2015 fit of the ACES RRT+ODT), agx (Troy\n"
+    "                       Sobotka's AgX, base look)\n"
     "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
-    "  --transparent        escaped camera rays give alpha 0 (the background still lights the scene)\n"
+    "  --hdri FILE          equirectangular environment map (.hdr or .exr) lighting the scene and\n"
+    "                       seen by escaping rays in place of the background; image centre along +X,\n"
+    "                       u = 0.75 along +Z, top row along +Y (as Cycles)\n"
+    "  --hdri-strength S    radiance multiplier of the map (default 1)\n"
+    "  --hdri-rotation DEG  turns the map about +Y, counter-clockwise seen from above: what was\n"
+    "                       seen along +X is then seen along (cos, 0, -sin) (default 0)\n"
+    "  --sun-angle DEG      angular diameter of the scene's directional light (default 0: a delta\n"
+    "                       light, as glTF means it; the real sun is about 0.53)\n"
+    "  --transparent        escaped camera rays give alpha 0 (the background still lights the scene);\n"
+    "                       EXR holds premultiplied RGBA (linear colour, alpha = coverage), PNG\n"
+    "                       straight alpha (colour / alpha tonemapped and sRGB-encoded)\n"
+    "  --alpha MODE         PNG alpha with --transparent: straight (default) or premultiplied\n"
+    "                       (the straight encoded colour × alpha)\n"
+    "  --aov LIST           also write first-hit AOVs, any of albedo,normal,depth: extra layers of\n"
+    "                       an EXR (albedo.R/G/B, normal.X/Y/Z, depth.Z), else files NAME.albedo.png\n"
+    "                       etc.; depth = distance along the camera ray (min(spp, 64) samples)\n"
     "  --sampler NAME       sobol (low-discrepancy, default) or independent random numbers\n"
     "  --no-energy-compensation  the single-scattering glTF BRDF (for comparisons with renderers\n"
     "                       without multiple-scattering compensation)\n"
@@ -213,6 +236,14 @@ int cmd_render(int argc, char** argv) {
   std::string scene_path, output = "clpt.png", device, cache_dir;
   bool have_cache_dir = false, quiet = false, allow_outside = false;
   uint32_t spp = 256;
+  bool have_spp = false;
+  double time_limit = 0.0, target_error = 0.0;  // 0: no limit
+  uint32_t aovs = 0;
+  std::string hdri;
+  clpt_environment env;
+  clpt_environment_default(&env);
+  float sun_angle = 0.0f;
+  bool have_sun_angle = false;
   clpt_renderer_settings rs;
   clpt_renderer_settings_default(&rs);
   clpt_image_settings is;
@@ -236,6 +267,26 @@ int cmd_render(int argc, char** argv) {
       rs.flags |= CLPT_RENDER_TRANSPARENT;
     } else if (a == "--allow-outside-uris") {
       allow_outside = true;
+    } else if (a == "--alpha") {
+      if (!value(&v) || (v != "straight" && v != "premultiplied"))
+        return error("render: --alpha needs straight or premultiplied");
+      is.premultiplied = v == "premultiplied";
+    } else if (a == "--time" || a == "--target-error") {
+      float f = 0.0f;
+      if (!value(&v) || !parse_float(v, &f) || !(f > 0.0f))
+        return error("render: " + a + " needs a positive number");
+      (a == "--time" ? time_limit : target_error) = f;
+    } else if (a == "--aov") {
+      if (!value(&v) || v.empty()) return error("render: --aov needs albedo, normal and/or depth");
+      for (size_t b = 0; b <= v.size();) {
+        size_t e = std::min(v.find(',', b), v.size());
+        std::string name = v.substr(b, e - b);
+        if (name == "albedo") aovs |= CLPT_AOV_BIT(CLPT_AOV_ALBEDO);
+        else if (name == "normal") aovs |= CLPT_AOV_BIT(CLPT_AOV_NORMAL);
+        else if (name == "depth") aovs |= CLPT_AOV_BIT(CLPT_AOV_DEPTH);
+        else return error("render: --aov: unknown AOV '" + name + "' (albedo, normal, depth)");
+        b = e + 1;
+      }
     } else if (a == "--sampler") {
       if (!value(&v) || (v != "sobol" && v != "independent"))
         return error("render: --sampler needs sobol or independent");
@@ -247,6 +298,7 @@ int cmd_render(int argc, char** argv) {
       if (!value(&output) || output.empty()) return error("render: " + a + " needs a file name");
     } else if (a == "--spp") {
       if (!value(&v) || !parse_uint(v, 1, 1u << 30, &spp)) return error("render: --spp needs an integer 1…2^30");
+      have_spp = true;
     } else if (a == "--width") {
       if (!value(&v) || !parse_uint(v, 1, 32768, &rs.width)) return error("render: --width needs an integer 1…32768");
     } else if (a == "--height") {
@@ -259,7 +311,18 @@ int cmd_render(int argc, char** argv) {
       if (!value(&v) || !parse_float(v, &is.exposure_ev)) return error("render: --exposure needs a number");
     } else if (a == "--tonemap") {
       if (!value(&v) || clpt_tonemap_from_name(v.c_str(), &is.tonemap) != CLPT_OK)
-        return error("render: --tonemap needs clamp, reinhard or aces");
+        return error("render: --tonemap needs linear, reinhard, aces or agx");
+    } else if (a == "--hdri") {
+      if (!value(&hdri) || hdri.empty()) return error("render: --hdri needs a file (.hdr or .exr)");
+    } else if (a == "--hdri-strength") {
+      if (!value(&v) || !parse_float(v, &env.strength) || env.strength < 0)
+        return error("render: --hdri-strength needs a number >= 0");
+    } else if (a == "--hdri-rotation") {
+      if (!value(&v) || !parse_float(v, &env.rotation_deg)) return error("render: --hdri-rotation needs degrees");
+    } else if (a == "--sun-angle") {
+      if (!value(&v) || !parse_float(v, &sun_angle) || sun_angle < 0 || sun_angle >= 90)
+        return error("render: --sun-angle needs a diameter in degrees, 0 <= DEG < 90");
+      have_sun_angle = true;
     } else if (a == "--background") {
       float c[3];
       if (!value(&v) || std::sscanf(v.c_str(), "%f,%f,%f", &c[0], &c[1], &c[2]) != 3 || c[0] < 0 || c[1] < 0 || c[2] < 0)
@@ -297,9 +360,23 @@ int cmd_render(int argc, char** argv) {
     return error(clpt_context_last_error(c.ctx));
   if (clpt_renderer_create(c.ctx, c.scene, static_cast<int32_t>(device_index), &rs, &c.renderer) != CLPT_OK)
     return error(clpt_context_last_error(c.ctx));
+  if (!hdri.empty() && (clpt_renderer_set_environment_map(c.renderer, hdri.c_str()) != CLPT_OK ||
+                        clpt_renderer_set_environment(c.renderer, &env) != CLPT_OK))
+    return error(clpt_renderer_last_error(c.renderer));
+  if (!quiet && !hdri.empty() && *clpt_renderer_environment_warnings(c.renderer))
+    std::fprintf(stderr, "clpt: warning: %s\n", clpt_renderer_environment_warnings(c.renderer));
+  if (have_sun_angle) {
+    st = clpt_renderer_set_sun_angle(c.renderer, sun_angle);
+    if (st == CLPT_ERROR_UNSUPPORTED) {
+      if (!quiet) std::fprintf(stderr, "clpt: warning: --sun-angle ignored: the scene has no sun\n");
+    } else if (st != CLPT_OK) {
+      return error(clpt_renderer_last_error(c.renderer));
+    }
+  }
 
   clpt_device_info di;
   clpt_device_get_info(c.ctx, device_index, &di);
+  if (!have_spp && (time_limit > 0.0 || target_error > 0.0)) spp = 1u << 30;  // the other limit decides
   const bool progress = !quiet && isatty(STDERR_FILENO);
   if (!quiet) {
     for (uint32_t i = 0; i < clpt_scene_warning_count(c.scene); ++i)
@@ -311,6 +388,9 @@ int cmd_render(int argc, char** argv) {
                  static_cast<unsigned long long>(si.triangle_count), rs.width, rs.height, spp, di.name);
   }
 
+  double relmse = std::numeric_limits<double>::infinity();
+  bool reached_error = false;
+
   // Render in batches of about a quarter second so the progress bar moves and Ctrl-C is prompt.
   g_active = c.renderer;
   std::signal(SIGINT, on_signal);
@@ -320,6 +400,14 @@ int cmd_render(int argc, char** argv) {
   bool cancelled = false;
   while (done < spp && !g_interrupted) {
     uint32_t n = std::min(batch, spp - done);
+    if (time_limit > 0.0) {
+      // Stop before a batch that would not finish in time (at the rate so far), never before one.
+      const double now = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (done > 0 && now >= time_limit) break;
+      const double per_sample = done > 0 ? now / done : 0.0;
+      if (per_sample > 0.0)
+        n = static_cast<uint32_t>(std::clamp((time_limit - now) / per_sample, 1.0, double(n)));
+    }
     auto b0 = std::chrono::steady_clock::now();
     st = clpt_renderer_render(c.renderer, n);
     clpt_renderer_sample_count(c.renderer, &done);
@@ -333,6 +421,16 @@ int cmd_render(int argc, char** argv) {
     }
     double bt = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
     if (bt < 0.25) batch = std::min<uint32_t>(batch * 2, 1u << 20);
+    if (target_error > 0.0) {
+      if (clpt_renderer_estimate_error(c.renderer, &relmse) != CLPT_OK) {
+        g_active = nullptr;
+        return error(clpt_renderer_last_error(c.renderer));
+      }
+      if (relmse < target_error && done >= 8) {
+        reached_error = true;
+        break;
+      }
+    }
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (progress) {
       double rate = done / std::max(elapsed, 1e-9);
@@ -348,9 +446,13 @@ int cmd_render(int argc, char** argv) {
   if (progress) std::fputc('\n', stderr);
 
   if (done > 0 || !cancelled) {
-    if (clpt_renderer_save(c.renderer, output.c_str(), &is) != CLPT_OK)
+    if (clpt_renderer_save_with_aovs(c.renderer, output.c_str(), &is, aovs,
+                                     std::max<uint32_t>(1, std::min<uint32_t>(done, 64))) != CLPT_OK)
       return error(clpt_renderer_last_error(c.renderer));
   }
+  if (target_error > 0.0)
+    std::fprintf(stderr, "clpt: estimated relMSE %.3e at %u spp (target %.3e%s)\n", relmse, done,
+                 target_error, reached_error ? ", reached" : ", not reached");
   if (!quiet) {
     std::fprintf(stderr, "clpt: %s %u spp in %s (%.2f Msamples/s)%s\n",
                  cancelled ? "interrupted after" : "rendered", done, format_duration(elapsed).c_str(),

@@ -1,5 +1,8 @@
 // Kernel sources: the embedded copies or a kernels/ folder, and the include inliner that turns a
 // root .cl file into the one source string clCreateProgramWithSource takes.
+// Headers generated at build time ("generated/…", e.g. the BRDF's albedo tables) exist only as
+// embedded copies; a kernels/ folder without them gets them from there too, so CLPT_KERNEL_DIR
+// works on the plain source tree.
 //
 // Why inline at all: OpenCL compilers have no file system view of the embedded copies, and -I paths
 // behave differently between NVIDIA and PoCL. Inlining gives both the same text, and the text is
@@ -31,7 +34,25 @@
 #include "device/device.h"
 
 namespace clpt {
+
+// Kernel headers generated at build time (host/CMakeLists.txt: the multiple-scattering tables,
+// "generated/ms_tables.h"). They are not in the source tree, so a KernelSources reading from a
+// directory serves them from these embedded copies when the directory has no such file.
+extern const EmbeddedFile kGeneratedKernels[];
+extern const size_t kGeneratedKernels_count;
+
 namespace {
+
+bool read_embedded(const EmbeddedFile* files, size_t count, const std::string& name,
+                   std::string* text) {
+  for (size_t i = 0; i < count; ++i) {
+    if (name == files[i].name) {
+      text->assign(files[i].data, files[i].size);
+      return true;
+    }
+  }
+  return false;
+}
 
 // "a/./b/../c.h" → "a/c.h"; ".." above the root is kept.
 std::string normalize(const std::string& path) {
@@ -137,17 +158,14 @@ KernelSources KernelSources::from_directory(const std::string& dir) {
 
 bool KernelSources::read(const std::string& name, std::string* text) const {
   if (dir_.empty()) {
-    for (size_t i = 0; i < kEmbeddedKernels_count; ++i) {
-      if (name == kEmbeddedKernels[i].name) {
-        text->assign(kEmbeddedKernels[i].data, kEmbeddedKernels[i].size);
-        return true;
-      }
-    }
-    return false;
+    return read_embedded(kEmbeddedKernels, kEmbeddedKernels_count, name, text) ||
+           read_embedded(kGeneratedKernels, kGeneratedKernels_count, name, text);
   }
   const std::string path = dir_ + "/" + name;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return read_embedded(kGeneratedKernels, kGeneratedKernels_count, name, text);
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
   std::ostringstream content;

@@ -32,6 +32,81 @@ double srgb_decode_d(double v) {
   return std::pow((v + 0.055) / 1.055, 2.4);
 }
 
+// ---- AgX (Troy Sobotka), base look ----
+// 1. Inset: a matrix that pulls the Rec.709 primaries towards white (the published AgX "inset"
+//    values, rows renormalised here to sum to 1 so that greys stay grey exactly).
+// 2. Log2 encoding of each channel from −10 EV to +6.5 EV around middle grey 0.18, to [0, 1].
+// 3. Sigmoid: two power-law limbs meeting at the pivot (x_p = 10/16.5, the encoded 0.18, y_p = 0.5)
+//    with slope 2 there, y = y_p ± s·t / (1 + (s·t / a)^p)^(1/p) (t = |x − x_p|, p = 3), a chosen
+//    per limb in closed form so that the curve ends exactly at (0, 0) and (1, 1). The parameters
+//    were re-fitted to the published AgX base curve (its 6th-order polynomial fit): max deviation
+//    0.004 over [0, 1]. The output is display-encoded (sRGB), so it is decoded to linear here and
+//    the film's sRGB encoding gives it back.
+// 4. Outset: the inverse of the inset, in linear light, restoring the primaries' saturation.
+constexpr double kAgxMinEv = -10.0, kAgxMaxEv = 6.5, kAgxGrey = 0.18;
+constexpr double kAgxPivotX = -kAgxMinEv / (kAgxMaxEv - kAgxMinEv), kAgxPivotY = 0.5;
+constexpr double kAgxSlope = 2.0, kAgxPower = 3.0;
+
+struct AgxMatrices {
+  double inset[3][3], outset[3][3];
+  double toe_scale, shoulder_scale;  // a of each limb
+  AgxMatrices() {
+    static const double published[3][3] = {{0.842479062253094, 0.0784335999999992, 0.0792237451477643},
+                                           {0.0423282422610123, 0.878468636469772, 0.0791661274605434},
+                                           {0.0423756549057051, 0.0784336, 0.879142973793104}};
+    for (int r = 0; r < 3; ++r) {
+      const double sum = published[r][0] + published[r][1] + published[r][2];
+      for (int c = 0; c < 3; ++c) inset[r][c] = published[r][c] / sum;
+    }
+    const double(&m)[3][3] = inset;
+    const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {  // adjugate / determinant
+        const int r1 = (c + 1) % 3, r2 = (c + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+        outset[r][c] = (m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]) / det;
+      }
+    // Limb scale: s·d / (1 + (s·d / a)^p)^(1/p) = h at the limb's end (d = its x extent, h = its y
+    // extent) gives a = s·d / ((s·d / h)^p − 1)^(1/p).
+    auto scale = [](double d, double h) {
+      const double u = kAgxSlope * d;
+      return u / std::pow(std::pow(u / h, kAgxPower) - 1.0, 1.0 / kAgxPower);
+    };
+    toe_scale = scale(kAgxPivotX, kAgxPivotY);
+    shoulder_scale = scale(1.0 - kAgxPivotX, 1.0 - kAgxPivotY);
+  }
+};
+
+const AgxMatrices& agx() {
+  static const AgxMatrices m;
+  return m;
+}
+
+double agx_sigmoid(double x) {
+  const bool shoulder = x >= kAgxPivotX;
+  const double t = kAgxSlope * std::fabs(x - kAgxPivotX);
+  const double a = shoulder ? agx().shoulder_scale : agx().toe_scale;
+  const double v = t / std::pow(1.0 + std::pow(t / a, kAgxPower), 1.0 / kAgxPower);
+  return std::clamp(shoulder ? kAgxPivotY + v : kAgxPivotY - v, 0.0, 1.0);
+}
+
+// Exposed linear RGB (each ≥ 0, maybe +inf) → linear display RGB in [0, 1].
+void agx_rgb(const double in[3], double out[3]) {
+  const AgxMatrices& m = agx();
+  double lin[3];
+  for (int r = 0; r < 3; ++r) {
+    double v = 0.0;
+    for (int c = 0; c < 3; ++c) v += m.inset[r][c] * (std::isinf(in[c]) ? 1e300 : in[c]);
+    const double ev = v > 0.0 ? std::log2(v / kAgxGrey) : kAgxMinEv;
+    const double x = std::clamp((ev - kAgxMinEv) / (kAgxMaxEv - kAgxMinEv), 0.0, 1.0);
+    lin[r] = srgb_decode_d(agx_sigmoid(x));
+  }
+  for (int r = 0; r < 3; ++r)
+    out[r] = std::clamp(m.outset[r][0] * lin[0] + m.outset[r][1] * lin[1] + m.outset[r][2] * lin[2],
+                        0.0, 1.0);
+}
+
 // ---- Tonemap curves on the exposed value s (> 0, maybe +inf); each tends to 1 ----
 double apply_curve(double s, clpt_tonemap curve) {
   if (std::isinf(s)) return 1.0;
@@ -40,6 +115,12 @@ double apply_curve(double s, clpt_tonemap curve) {
       return s / (1.0 + s);
     case CLPT_TONEMAP_ACES:  // Narkowicz 2015; exceeds 1 above s ≈ 7.25, hence the clamp
       return std::min((s * (2.51 * s + 0.03)) / (s * (2.43 * s + 0.59) + 0.14), 1.0);
+    case CLPT_TONEMAP_AGX: {  // a grey of value s (AgX maps greys to greys)
+      const double grey[3] = {s, s, s};
+      double out[3];
+      agx_rgb(grey, out);
+      return out[0];
+    }
     case CLPT_TONEMAP_CLAMP:
     default:  // an unknown curve falls back to clamp here; tonemap_rgba8 rejects it
       return std::min(s, 1.0);
@@ -66,7 +147,24 @@ int curve_number(const clpt_tonemap& curve) {
 
 bool is_known_curve(int curve) {
   return curve == CLPT_TONEMAP_CLAMP || curve == CLPT_TONEMAP_REINHARD ||
-         curve == CLPT_TONEMAP_ACES;
+         curve == CLPT_TONEMAP_ACES || curve == CLPT_TONEMAP_AGX;
+}
+
+// One pixel's colour through exposure and the curve, each result in [0, 1]. Per channel for every
+// curve but AgX, which mixes channels.
+void tonemap_scaled_rgb(const float* in, double scale, clpt_tonemap curve, float* out) {
+  if (curve != CLPT_TONEMAP_AGX) {
+    for (int c = 0; c < 3; ++c) out[c] = tonemap_scaled(in[c], scale, curve);
+    return;
+  }
+  double s[3];
+  for (int c = 0; c < 3; ++c) {
+    const double v = in[c] > 0.0f ? static_cast<double>(in[c]) * scale : 0.0;  // NaN → 0
+    s[c] = v > 0.0 ? v : 0.0;
+  }
+  double o[3];
+  agx_rgb(s, o);
+  for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(o[c]);
 }
 
 // ---- 8-bit quantization ----
@@ -197,10 +295,49 @@ void tonemap_rgba8(const Image& image, const clpt_image_settings& settings, uint
   const double scale = std::exp2(static_cast<double>(settings.exposure_ev));
   const float* in = image.rgba.data();
   for (size_t i = 0; i < n; ++i, in += 4, out += 4) {
-    out[0] = encode8(tonemap_scaled(in[0], scale, settings.tonemap));
-    out[1] = encode8(tonemap_scaled(in[1], scale, settings.tonemap));
-    out[2] = encode8(tonemap_scaled(in[2], scale, settings.tonemap));
-    out[3] = settings.transparent ? alpha8(in[3]) : 255;
+    float t[3];
+    if (!settings.transparent) {
+      tonemap_scaled_rgb(in, scale, settings.tonemap, t);
+      for (int c = 0; c < 3; ++c) out[c] = encode8(t[c]);
+      out[3] = 255;
+      continue;
+    }
+    // Transparent: the film colour is premultiplied by coverage; the curve sees the colour of the
+    // covered part (colour / alpha), then the alpha mode decides.
+    const float a = in[3] >= 1.0f ? 1.0f : in[3];
+    if (!(a > 0.0f)) {  // nothing covered (NaN too)
+      out[0] = out[1] = out[2] = out[3] = 0;
+      continue;
+    }
+    const float straight[3] = {in[0] / a, in[1] / a, in[2] / a};
+    tonemap_scaled_rgb(straight, scale, settings.tonemap, t);
+    if (settings.premultiplied) {
+      for (int c = 0; c < 3; ++c)
+        out[c] = static_cast<uint8_t>(
+            std::lround(255.0 * static_cast<double>(a) * static_cast<double>(srgb_encode(t[c]))));
+    } else {
+      for (int c = 0; c < 3; ++c) out[c] = encode8(t[c]);
+    }
+    out[3] = alpha8(a);
+  }
+}
+
+void tonemap_rgb(const float linear[3], float exposure_ev, clpt_tonemap curve, float out[3]) {
+  tonemap_scaled_rgb(linear, std::exp2(static_cast<double>(exposure_ev)), curve, out);
+}
+
+void unpremultiply(Image& image) {
+  for (size_t i = 0; i + 3 < image.rgba.size(); i += 4) {
+    const float a = image.rgba[i + 3];
+    for (size_t c = 0; c < 3; ++c)
+      image.rgba[i + c] = a > 0.0f ? (a >= 1.0f ? image.rgba[i + c] : image.rgba[i + c] / a) : 0.0f;
+  }
+}
+
+void premultiply(Image& image) {
+  for (size_t i = 0; i + 3 < image.rgba.size(); i += 4) {
+    const float a = image.rgba[i + 3] > 0.0f ? std::min(image.rgba[i + 3], 1.0f) : 0.0f;
+    for (size_t c = 0; c < 3; ++c) image.rgba[i + c] *= a;
   }
 }
 

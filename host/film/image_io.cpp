@@ -4,6 +4,7 @@
 #include <stb_image_write.h>
 #include <tinyexr.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -179,38 +180,66 @@ void save_png(const std::string& path, const Image& image, const clpt_image_sett
   write_file(path, png.data(), png.size());
 }
 
-void save_exr(const std::string& path, const Image& image) {
+void save_exr(const std::string& path, const Image& image) { save_exr(path, image, {}); }
+
+void save_exr(const std::string& path, const Image& image, const std::vector<ImageLayer>& layers) {
   const size_t n = checked_pixels_for_write(path, image);
-  // Planes in the order of the channel list, which OpenEXR requires sorted by name: A, B, G, R.
-  static const char* const kNames[4] = {"A", "B", "G", "R"};
-  static const size_t kSource[4] = {3, 2, 1, 0};  // index of that channel in our RGBA
-  std::vector<float> planes(4 * n);
-  unsigned char* plane_ptrs[4];
-  EXRChannelInfo channels[4];
-  int pixel_types[4], requested_types[4];
-  for (size_t c = 0; c < 4; ++c) {
+  // Every channel: its name, the floats it comes from and their stride. OpenEXR requires the
+  // channel list sorted by name ("A" < "B" < "G" < "R" < "albedo.B" < …, byte order).
+  struct Source {
+    std::string name;
+    const float* data;
+    size_t stride;
+  };
+  std::vector<Source> sources = {{"A", image.rgba.data() + 3, 4},
+                                 {"B", image.rgba.data() + 2, 4},
+                                 {"G", image.rgba.data() + 1, 4},
+                                 {"R", image.rgba.data() + 0, 4}};
+  for (const ImageLayer& layer : layers) {
+    const size_t k = layer.channels.size();
+    if (layer.name.empty() || k == 0 || layer.data.size() != k * n)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, path + ": EXR layer '" + layer.name + "' has " +
+                                            std::to_string(layer.data.size()) + " floats for " +
+                                            std::to_string(k) + " channels of " +
+                                            std::to_string(n) + " pixels");
+    for (size_t c = 0; c < k; ++c)
+      sources.push_back({layer.name + "." + layer.channels[c], layer.data.data() + c, k});
+  }
+  std::sort(sources.begin(), sources.end(),
+            [](const Source& x, const Source& y) { return x.name < y.name; });
+  const size_t count = sources.size();
+  for (const Source& src : sources)
+    if (src.name.size() >= 255)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, path + ": EXR channel name '" + src.name + "' too long");
+  for (size_t c = 1; c < count; ++c)
+    if (sources[c].name == sources[c - 1].name)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, path + ": EXR channel '" + sources[c].name + "' twice");
+  std::vector<float> planes(count * n);
+  std::vector<unsigned char*> plane_ptrs(count);
+  std::vector<EXRChannelInfo> channels(count);
+  std::vector<int> pixel_types(count, TINYEXR_PIXELTYPE_FLOAT), requested_types(count, TINYEXR_PIXELTYPE_FLOAT);
+  for (size_t c = 0; c < count; ++c) {
     float* plane = planes.data() + c * n;
-    for (size_t i = 0; i < n; ++i) plane[i] = image.rgba[4 * i + kSource[c]];
+    for (size_t i = 0; i < n; ++i) plane[i] = sources[c].data[sources[c].stride * i];
     plane_ptrs[c] = reinterpret_cast<unsigned char*>(plane);
     std::memset(&channels[c], 0, sizeof channels[c]);
-    std::strcpy(channels[c].name, kNames[c]);
+    std::memcpy(channels[c].name, sources[c].name.c_str(), sources[c].name.size() + 1);
     channels[c].pixel_type = TINYEXR_PIXELTYPE_FLOAT;
     channels[c].x_sampling = channels[c].y_sampling = 1;
-    pixel_types[c] = requested_types[c] = TINYEXR_PIXELTYPE_FLOAT;
   }
 
   // The header points at the arrays above, so it is not given to FreeEXRHeader.
   EXRHeader header;
   InitEXRHeader(&header);
-  header.num_channels = 4;
-  header.channels = channels;
-  header.pixel_types = pixel_types;
-  header.requested_pixel_types = requested_types;
+  header.num_channels = static_cast<int>(count);
+  header.channels = channels.data();
+  header.pixel_types = pixel_types.data();
+  header.requested_pixel_types = requested_types.data();
   header.compression_type = TINYEXR_COMPRESSIONTYPE_ZIP;  // lossless
   EXRImage exr;
   InitEXRImage(&exr);
-  exr.num_channels = 4;
-  exr.images = plane_ptrs;
+  exr.num_channels = static_cast<int>(count);
+  exr.images = plane_ptrs.data();
   exr.width = static_cast<int>(image.width);
   exr.height = static_cast<int>(image.height);
 
@@ -254,7 +283,12 @@ void save_image(const std::string& path, const Image& image, const clpt_image_se
   const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
   const std::string ext = has_ext ? lower(path.substr(dot)) : std::string();
   if (ext == ".png") return save_png(path, image, settings);
-  if (ext == ".exr") return save_exr(path, image);
+  if (ext == ".exr") {
+    if (settings.transparent) return save_exr(path, image);
+    Image opaque = image;  // the background is in the colour: alpha 1 (OpenEXR: premultiplied)
+    for (size_t i = 3; i < opaque.rgba.size(); i += 4) opaque.rgba[i] = 1.0f;
+    return save_exr(path, opaque);
+  }
   if (ext == ".pfm") return save_pfm(path, image);
   fail(CLPT_ERROR_INVALID_ARGUMENT,
        path + ": " +

@@ -47,9 +47,13 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
 }
 
 std::string Renderer::build_options(const PackedScene& packed, bool werror) {
+  return build_options(packed.features, packed.bvh_depth, werror);
+}
+
+std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror) {
   // The traversal stack holds at most one entry per inner level below the root (bvh.h).
-  std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);
-  std::string features = feature_defines(packed.features);
+  std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);
+  std::string features = feature_defines(feature_bits);
   if (!features.empty()) opts += " " + features;
   if (werror) opts += " -Werror";
   return opts;
@@ -65,17 +69,11 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   }
   queue_ = std::make_unique<DeviceQueue>(device);
   cl_context ctx = queue_->context();
+  sources_ = &sources;
+  bvh_depth_ = packed.bvh_depth;
 
   // ---- Program ----
-  std::string source = sources.preprocess("integrator.cl");
-  stats_.build_options = build_options(packed, config.kernel_werror);
-  ProgramBuildInfo info;
-  program_ = build_program(ctx, device, source, stats_.build_options, config.cache_dir, sources, &info);
-  stats_.kernel_build_seconds = info.seconds;
-  stats_.kernel_from_cache = info.from_cache;
-  cl_int err = CL_SUCCESS;
-  kernel_ = clCreateKernel(program_, "render", &err);
-  check_cl(err, "clCreateKernel", "creating kernel 'render'");
+  build_kernel(packed.features);
 
   // ---- Scene upload ----
   auto t0 = Clock::now();
@@ -92,6 +90,9 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   texture_levels_ = upload(ctx, packed.texture_levels, "texture mip levels");
   texels_ = upload(ctx, packed.texels, "texels");
   emitters_ = upload(ctx, packed.emitters, "emissive triangles");
+  punctual_ = upload(ctx, packed.punctual_lights, "punctual lights");
+  env_texels_ = upload(ctx, std::vector<clpt_float4>(), "environment map");
+  env_cdf_ = upload(ctx, std::vector<float>(), "environment map distribution");
   size_t pixels = static_cast<size_t>(config.width) * config.height;
   film_sum_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, pixels * sizeof(clpt_float4), nullptr, "film sums");
   film_count_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, pixels * sizeof(uint32_t), nullptr, "film counts");
@@ -102,7 +103,8 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   stats_.bytes_bvh = nodes_.bytes();
   stats_.bytes_geometry = tris_.bytes();
   stats_.bytes_shading = shade_.bytes() + normals_.bytes() + tangents_.bytes() + uv_[0].bytes() +
-                         uv_[1].bytes() + colors_.bytes() + materials_.bytes() + emitters_.bytes();
+                         uv_[1].bytes() + colors_.bytes() + materials_.bytes() + emitters_.bytes() +
+                         punctual_.bytes();
   stats_.bytes_textures = textures_.bytes() + texture_levels_.bytes() + texels_.bytes();
   stats_.bytes_film = film_sum_.bytes() + film_count_.bytes();
 
@@ -119,7 +121,32 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   params_.triangle_count = static_cast<uint32_t>(packed.triangles.size());
   params_.emissive_count = static_cast<uint32_t>(packed.emitters.size());
   params_.emissive_total_power = packed.emissive_total_power;
+  params_.punctual_count = static_cast<uint32_t>(packed.punctual_lights.size());
+  params_.env_cos_rotation = 1.0f;
+  params_.env_sin_rotation = 0.0f;
+  params_.env_strength = 1.0f;
+  params_.env_sampling = CLPT_ENV_SAMPLING_IMPORTANCE;
   spp_per_launch_ = config.samples_per_launch ? config.samples_per_launch : 1;
+}
+
+void Renderer::build_kernel(uint32_t features) {
+  const DeviceEntry& device = queue_->device();
+  const std::string source = sources_->preprocess("integrator.cl");
+  const std::string options = build_options(features, bvh_depth_, config_.kernel_werror);
+  ProgramBuildInfo info;
+  cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
+  cl_int err = CL_SUCCESS;
+  cl_kernel kernel = clCreateKernel(program, "render", &err);
+  if (err != CL_SUCCESS) clReleaseProgram(program);
+  check_cl(err, "clCreateKernel", "creating kernel 'render'");
+  if (kernel_) clReleaseKernel(kernel_);
+  if (program_) clReleaseProgram(program_);
+  program_ = program;
+  kernel_ = kernel;
+  features_ = features;
+  stats_.build_options = options;
+  stats_.kernel_build_seconds = info.seconds;
+  stats_.kernel_from_cache = info.from_cache;
 }
 
 Renderer::~Renderer() {
@@ -153,7 +180,8 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
   set_kernel_args(kernel_, "render", params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(),
                   normals_.get(), tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(),
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
-                  emitters_.get(), film_sum_.get(), film_count_.get());
+                  emitters_.get(), punctual_.get(), env_texels_.get(), env_cdf_.get(),
+                  film_sum_.get(), film_count_.get());
   size_t global[2] = {config_.width, rows};
   check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
@@ -222,6 +250,54 @@ void Renderer::set_background(const glm::vec3& radiance) {
 void Renderer::set_sun(const glm::vec3& direction, const glm::vec3& irradiance) {
   params_.sun_direction = f4(glm::normalize(direction));
   params_.sun_radiance = f4(irradiance);
+  reset();
+}
+
+void Renderer::set_sun_angular_radius(double radians) {
+  // 1 − cos α = 2 sin²(α/2): exact in float even at the real sun's 0.27°.
+  const double s = std::sin(0.5 * radians);
+  params_.sun_one_minus_cos = static_cast<float>(2.0 * s * s);
+  sun_radius_ = radians;
+  reset();
+}
+
+void Renderer::set_environment(const Environment* env) {
+  cl_context ctx = queue_->context();
+  const uint32_t with_env = features_ | CLPT_FEATURE_ENVIRONMENT;
+  const uint32_t without_env = (features_ & ~CLPT_FEATURE_ENVIRONMENT) |
+                               (default_pack_options().all_features ? CLPT_FEATURE_ENVIRONMENT : 0u);
+  if (!env) {
+    if (features_ != without_env) build_kernel(without_env);
+    env_texels_ = upload(ctx, std::vector<clpt_float4>(), "environment map");
+    env_cdf_ = upload(ctx, std::vector<float>(), "environment map distribution");
+    params_.env_width = params_.env_height = 0;
+    env_name_.clear();
+    env_warnings_.clear();
+    reset();
+    return;
+  }
+  // Upload first and build second: either failing leaves the renderer as it was.
+  DeviceBuffer texels = upload(ctx, env->texels, "environment map");
+  DeviceBuffer cdf = upload(ctx, env->cdf, "environment map distribution");
+  check_cl(clFinish(queue_->queue()), "clFinish", "uploading the environment map");
+  if (features_ != with_env) build_kernel(with_env);
+  env_texels_ = std::move(texels);
+  env_cdf_ = std::move(cdf);
+  params_.env_width = env->width;
+  params_.env_height = env->height;
+  env_name_ = env->name;
+  env_warnings_ = env->warnings;
+  stats_.bytes_textures = textures_.bytes() + texture_levels_.bytes() + texels_.bytes() +
+                          env_texels_.bytes() + env_cdf_.bytes();
+  reset();
+}
+
+void Renderer::set_environment_params(float strength, double rotation_radians, uint32_t sampling) {
+  params_.env_strength = strength;
+  params_.env_cos_rotation = static_cast<float>(std::cos(rotation_radians));
+  params_.env_sin_rotation = static_cast<float>(std::sin(rotation_radians));
+  params_.env_sampling = sampling;
+  env_rotation_ = rotation_radians;
   reset();
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "device/device.h"
+#include "scene/environment.h"
 #include "scene/pack.h"
 #include "scene/scene.h"
 
@@ -57,10 +58,12 @@ class Renderer {
 
   // The options the render kernel is built with for this scene (features, stack size, …).
   static std::string build_options(const PackedScene& packed, bool werror);
+  static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror);
 
  private:
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
+  void build_kernel(uint32_t features);  // (re)builds program_ and kernel_ for these features
 
   RendererConfig config_;
   std::unique_ptr<DeviceQueue> queue_;
@@ -69,6 +72,10 @@ class Renderer {
   RenderParams params_{};
   DeviceBuffer params_buf_, nodes_, tris_, shade_, normals_, tangents_, uv_[2], colors_, materials_;
   DeviceBuffer textures_, texture_levels_, texels_, emitters_;
+  DeviceBuffer punctual_, env_texels_, env_cdf_;  // lights (issue #5); env_* placeholders without a map
+  const KernelSources* sources_ = nullptr;       // the context's, which outlives the renderer
+  uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
+  uint32_t bvh_depth_ = 0;
   DeviceBuffer film_sum_, film_count_;
   uint32_t samples_ = 0;
   uint32_t spp_per_launch_ = 1;
@@ -82,6 +89,29 @@ class Renderer {
   void set_max_depth(uint32_t max_depth);
   void set_background(const glm::vec3& radiance);
   void set_sun(const glm::vec3& direction, const glm::vec3& irradiance);  // kernel must have the sun
+  // Angular radius of the sun in radians, [0, π/2): 0 is the delta sun.
+  void set_sun_angular_radius(double radians);
+  // The environment map (null: none, escaped rays see `background`). Uploads the map; rebuilds
+  // the kernel when its presence changes (CLPT_FEATURE_ENVIRONMENT). On failure nothing changes.
+  void set_environment(const Environment* env);
+  bool has_environment() const { return params_.env_width > 0; }
+  // Strength (radiance multiplier), rotation about +Y (radians, light_env.cl gives the sense) and
+  // CLPT_ENV_SAMPLING_*: launch parameters.
+  void set_environment_params(float strength, double rotation_radians, uint32_t sampling);
+  float environment_strength() const { return params_.env_strength; }
+  double environment_rotation() const { return env_rotation_; }
+  uint32_t environment_sampling() const { return params_.env_sampling; }
+  const std::string& environment_name() const { return env_name_; }
+  const std::vector<std::string>& environment_warnings() const { return env_warnings_; }
+  double sun_angular_radius() const { return sun_radius_; }
+
+ private:
+  double env_rotation_ = 0.0;  // radians
+  double sun_radius_ = 0.0;    // radians
+  std::string env_name_;
+  std::vector<std::string> env_warnings_;
+
+ public:
   // New film of width × height (1…32768 a side). On failure (e.g. out of device memory) the old
   // film, its size and its samples are kept.
   void resize(uint32_t width, uint32_t height);

@@ -101,6 +101,10 @@ int node_light(const Context& ctx, int node);
 // Sun from directional light `light` on node `node` with world transform `world`.
 SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& world);
 
+// Point or spot light `light` on node `node` with world transform `world` (validated: colour,
+// intensity, range, cone angles).
+ScenePunctualLight convert_punctual_light(const Context& ctx, int light, int node, const glm::dmat4& world);
+
 // ---- Textures and images (gltf_textures.cpp) ----
 
 // Scene::textures from the file's textures and samplers (sources and samplers validated).

@@ -228,7 +228,7 @@ class Builder {
   // ---- Camera and sun ----
 
   void collect_camera_and_lights(const std::vector<Instance>& instances) {
-    size_t punctual = 0, extra_suns = 0;
+    size_t extra_suns = 0;
     for (const Instance& inst : instances) {
       const tinygltf::Node& n = ctx_.model.nodes[size_t(inst.node)];
       if (n.camera >= 0) {
@@ -247,12 +247,9 @@ class Builder {
           scene_.has_sun = true;
         }
       } else {
-        ++punctual;
+        scene_.lights.push_back(convert_punctual_light(ctx_, light, inst.node, inst.world));
       }
     }
-    if (punctual > 0)
-      scene_.warnings.push_back(std::to_string(punctual) +
-                                " point/spot light(s) (KHR_lights_punctual) ignored: not supported yet");
     if (extra_suns > 0)
       scene_.warnings.push_back(std::to_string(extra_suns) +
                                 " further directional light(s) ignored: only the first is the sun");

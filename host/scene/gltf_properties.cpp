@@ -1,12 +1,14 @@
 // host/scene — glTF materials, cameras and KHR_lights_punctual lights → Scene types. Values outside
 // the ranges the spec allows are errors, not clamped: a roughness of 7 or a NaN colour means the
 // exporter is broken, and a silently "fixed" value would render something nobody asked for.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "scene/gltf_detail.h"
 
 namespace clpt::gltf_detail {
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -202,9 +204,10 @@ int node_light(const Context& ctx, int node) {
   return light;
 }
 
-SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& world) {
-  const tinygltf::Light& src = ctx.model.lights[size_t(light)];
-  const std::string what = describe("light", light, src.name);
+namespace {
+
+// colour × intensity of a light, validated (3 finite components >= 0, intensity finite >= 0).
+glm::dvec3 light_color_intensity(const Context& ctx, const tinygltf::Light& src, const std::string& what) {
   glm::dvec3 color(1.0);
   if (!src.color.empty()) {
     if (src.color.size() != 3)
@@ -215,12 +218,56 @@ SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& 
     }
   }
   check_non_negative(ctx, what, "intensity", src.intensity);
+  return color * src.intensity;
+}
+
+}  // namespace
+
+ScenePunctualLight convert_punctual_light(const Context& ctx, int light, int node, const glm::dmat4& world) {
+  const tinygltf::Light& src = ctx.model.lights[size_t(light)];
+  const std::string what = describe("light", light, src.name);
+  ScenePunctualLight out;
+  out.intensity = glm::vec3(light_color_intensity(ctx, src, what));
+  // The spec: range > 0 when given; undefined (tinygltf: 0) = infinite.
+  if (!(src.range >= 0.0 && std::isfinite(src.range)))
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "range " + number(src.range) + " is not a finite number > 0");
+  out.range = float(src.range);
+  const glm::dvec3 position(world * glm::dvec4(0.0, 0.0, 0.0, 1.0));
+  if (!std::isfinite(position.x) || !std::isfinite(position.y) || !std::isfinite(position.z))
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, describe("node", node, ctx.model.nodes[size_t(node)].name),
+            "light position is not finite");
+  out.position = glm::vec3(position);
+  if (src.type == "spot") {
+    out.spot = true;
+    // The light travels along the node's local −Z.
+    out.direction = glm::vec3(
+        unit_direction(ctx, glm::dvec3(world * glm::dvec4(0.0, 0.0, -1.0, 0.0)), node, "light"));
+    const double inner = src.spot.innerConeAngle, outer = src.spot.outerConeAngle;
+    // Spec: 0 <= inner < outer <= π/2.
+    if (!(outer > 0.0 && outer <= 0.5 * kPi + 1e-9))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "spot.outerConeAngle " + number(outer) + " is outside (0, pi/2]");
+    if (!(inner >= 0.0 && inner < outer))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              "spot.innerConeAngle " + number(inner) + " is outside [0, outerConeAngle)");
+    out.inner_cone = float(inner);
+    out.outer_cone = float(std::min(outer, 0.5 * kPi));
+  } else if (src.type != "point") {
+    fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "unknown light type '" + src.type + "'");
+  }
+  return out;
+}
+
+SceneSun convert_sun(const Context& ctx, int light, int node, const glm::dmat4& world) {
+  const tinygltf::Light& src = ctx.model.lights[size_t(light)];
+  const std::string what = describe("light", light, src.name);
+  const glm::dvec3 color_intensity = light_color_intensity(ctx, src, what);
 
   SceneSun sun;
   // The light travels along the node's local −Z; the scene stores the direction towards the sun.
   sun.direction = glm::vec3(
       unit_direction(ctx, glm::dvec3(world * glm::dvec4(0.0, 0.0, 1.0, 0.0)), node, "light"));
-  sun.irradiance = glm::vec3(color * src.intensity);
+  sun.irradiance = glm::vec3(color_intensity);
   return sun;
 }
 

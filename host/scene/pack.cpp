@@ -93,7 +93,12 @@ PackOptions default_pack_options() {
   return o;
 }
 
-void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveTriangle>* entries) {
+namespace {
+
+// Walker/Vose alias table over `weights` into any entry type with threshold, alias and a pmf
+// (stored by set_pmf).
+template <typename Entry, typename SetPmf>
+void build_alias_entries(const std::vector<double>& weights, std::vector<Entry>* entries, SetPmf set_pmf) {
   const size_t n = weights.size();
   double total = 0.0;
   for (double w : weights) total += w;
@@ -104,7 +109,7 @@ void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveT
   for (size_t i = 0; i < n; ++i) {
     scaled[i] = weights[i] * static_cast<double>(n) / total;
     (scaled[i] < 1.0 ? small : large).push_back(static_cast<uint32_t>(i));
-    (*entries)[i].pmf = static_cast<float>(weights[i] / total);
+    set_pmf(&(*entries)[i], static_cast<float>(weights[i] / total));
   }
   while (!small.empty() && !large.empty()) {
     uint32_t s = small.back();
@@ -123,6 +128,41 @@ void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveT
   for (uint32_t i : small) (*entries)[i].threshold = 1.0f, (*entries)[i].alias = i;
 }
 
+}  // namespace
+
+void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveTriangle>* entries) {
+  build_alias_entries(weights, entries, [](EmissiveTriangle* e, float pmf) { e->pmf = pmf; });
+}
+
+std::vector<PunctualLight> pack_punctual_lights(const std::vector<ScenePunctualLight>& lights) {
+  std::vector<PunctualLight> out;
+  std::vector<double> power;
+  constexpr double kPi = 3.14159265358979323846;
+  for (const ScenePunctualLight& l : lights) {
+    PunctualLight d{};
+    d.position = f4(l.position, l.range);
+    d.direction = f4(glm::normalize(l.direction));
+    d.intensity = f4(l.intensity);
+    double solid_angle = 4.0 * kPi;
+    if (l.spot) {
+      const double ci = std::cos(double(l.inner_cone)), co = std::cos(double(l.outer_cone));
+      d.angle_scale = float(1.0 / std::max(1e-3, ci - co));
+      d.angle_offset = float(-co * double(d.angle_scale));
+      solid_angle = 2.0 * kPi * (1.0 - co);
+    } else {
+      d.angle_scale = 0.0f;
+      d.angle_offset = 1.0f;
+    }
+    const double p = double(luminance(l.intensity)) * solid_angle;
+    if (!(p > 0.0) || !std::isfinite(p)) continue;  // a black light lights nothing
+    out.push_back(d);
+    power.push_back(p);
+  }
+  if (!out.empty())
+    build_alias_entries(power, &out, [](PunctualLight* e, float pmf) { e->intensity.w = pmf; });
+  return out;
+}
+
 std::string feature_defines(uint32_t features) {
   static const struct {
     uint32_t bit;
@@ -138,6 +178,8 @@ std::string feature_defines(uint32_t features) {
       {CLPT_FEATURE_ALPHA_BLEND, "CLPT_HAS_ALPHA_BLEND"},
       {CLPT_FEATURE_SINGLE_SIDED, "CLPT_HAS_SINGLE_SIDED"},
       {CLPT_FEATURE_TEXCOORD_1, "CLPT_HAS_TEXCOORD_1"},
+      {CLPT_FEATURE_ENVIRONMENT, "CLPT_HAS_ENVIRONMENT"},
+      {CLPT_FEATURE_PUNCTUAL, "CLPT_HAS_PUNCTUAL"},
   };
   std::string d;
   for (const auto& f : kDefines)
@@ -400,6 +442,11 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
   if (all) out.features = CLPT_FEATURE_ALL;
 
   if (scene.has_sun && luminance(scene.sun.irradiance) > 0.0f) out.features |= CLPT_FEATURE_SUN;
+  // The environment map is the renderer's (clpt_renderer_set_environment_map), not the scene's:
+  // the renderer adds CLPT_FEATURE_ENVIRONMENT when it has one (the all-features kernel has it
+  // always and falls back to `background` while no map is set).
+  out.punctual_lights = pack_punctual_lights(scene.lights);
+  if (!out.punctual_lights.empty()) out.features |= CLPT_FEATURE_PUNCTUAL;
   return out;
 }
 

@@ -25,6 +25,7 @@ struct PackedScene {
   std::vector<TextureLevel> texture_levels;
   std::vector<uint32_t> texels;             // every level of every image, see Texture
   std::vector<EmissiveTriangle> emitters;   // alias table over emissive triangles
+  std::vector<PunctualLight> punctual_lights;  // point/spot lights with their alias table (by power)
   float emissive_total_power = 0.0f;        // Σ luminance(emission) × area
   uint32_t features = 0;                    // CLPT_FEATURE_* bits
   uint32_t bvh_depth = 0;
@@ -58,6 +59,10 @@ glm::vec4 decode_tangent_oct(uint32_t v);
 // Walker/Vose alias table for weights (≥ 0, not all 0): fills threshold/alias/pmf of `entries`
 // (whose `triangle` fields the caller sets). Exposed for tests.
 void build_alias_table(const std::vector<double>& weights, std::vector<EmissiveTriangle>* entries);
+
+// Point/spot lights in the device layout, lights of zero power dropped, with the alias table ∝
+// luminance(intensity) × the solid angle each lights (4π, or 2π (1 − cos outer) for a spot).
+std::vector<PunctualLight> pack_punctual_lights(const std::vector<ScenePunctualLight>& lights);
 
 // The -D options for the scene's features, e.g. "-DCLPT_HAS_SUN -DCLPT_HAS_EMISSIVE". Textures,
 // normal maps, vertex colours, alpha MASK / BLEND, single-sided materials and the second UV set

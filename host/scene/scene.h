@@ -86,6 +86,18 @@ struct SceneSun {
   glm::vec3 irradiance{0.0f};             // colour × intensity (lux), on a surface facing the sun
 };
 
+// A KHR_lights_punctual point or spot light in world space. Intensity is the file's candela used
+// as-is as radiant intensity (W/sr, the film's radiance units × sr), as the sun's lux are used as
+// irradiance; `range` is the spec's smooth cutoff distance (0 = none).
+struct ScenePunctualLight {
+  bool spot = false;
+  glm::vec3 position{0.0f};
+  glm::vec3 direction{0.0f, 0.0f, -1.0f};  // unit; the spot's axis, the direction light travels
+  glm::vec3 intensity{0.0f};              // colour × intensity (W/sr)
+  float range = 0.0f;
+  float inner_cone = 0.0f, outer_cone = 0.7853981634f;  // radians (spot; glTF defaults 0, π/4)
+};
+
 struct Scene {
   std::string name;                       // file name (for messages)
   // Vertices, world space. Triangles index them. normals is empty or has one entry per position.
@@ -110,6 +122,7 @@ struct Scene {
   std::vector<SceneCamera> cameras;       // every camera node, pre-order; cameras[0] == camera
   bool has_sun = false;
   SceneSun sun;
+  std::vector<ScenePunctualLight> lights; // point and spot lights (KHR_lights_punctual)
   uint64_t degenerate_triangles = 0;      // zero-area triangles dropped while loading
   std::vector<std::string> warnings;      // things skipped (non-surface primitives, …)
   glm::vec3 bounds_min{0.0f}, bounds_max{0.0f};  // of all positions

@@ -58,6 +58,7 @@ struct App {
   Input input;
   bool show_panel = true, show_help = false;
   char open_path[1024] = {0};
+  char hdri_path[1024] = {0};
   char save_path[1024] = "clpt-view.png";
   int save_counter = 0;
   bool close_requested = false;
@@ -87,13 +88,21 @@ void on_key(App& app, int key, int action, int mods);
 void on_mouse_button(App& app, int button, int action);
 void on_cursor(App& app, double x, double y);
 void on_scroll(App& app, double dx, double dy);
+// A dropped .hdr / .exr (is_environment_path) becomes the environment map; anything else is
+// opened as a scene.
 void on_drop(App& app, const std::string& path);
+bool is_environment_path(const std::string& path);
 void on_framebuffer_size(App& app, int w, int h);
 // Moves the fly camera by the keys held over dt seconds; returns whether a movement key is held.
 bool update_motion(App& app, double dt);
 // Adopts a newly loaded scene: its camera 0, its sun.
 void adopt_scene(App& app, const SceneDesc& desc);
 void select_camera(App& app, uint32_t index);
+// Loads `path` as the environment map ("" removes it); the worker keeps the old one on failure.
+void set_hdri(App& app, const std::string& path);
+// The transparent film on or off: the read side (checkerboard) and the renderer's flag together.
+void set_transparent(App& app, bool on);
+void switch_device(App& app, uint32_t index);
 void save_image(App& app);
 
 // The key help shown by H / F1 and in the README: {"keys", "what they do"}.

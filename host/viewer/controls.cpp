@@ -1,6 +1,7 @@
 // host/viewer — input: the fly camera, zoom and pan, and the keys of the editor controls. The
 // GLFW callbacks (viewer.cpp) and the script both call these handlers.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -34,14 +35,14 @@ const KeyHelp kKeyHelp[] = {
     {"L", "cycle the sample limit (none, 16 ... 16384)"},
     {"[ / ]", "max depth - / +"},
     {"- / =", "exposure -/+ 0.5 EV"},
-    {"T", "tonemap: clamp, Reinhard, ACES"},
-    {"B", "transparent background (checkerboard)"},
+    {"T", "tonemap: clamp, Reinhard, ACES, AgX"},
+    {"B", "transparent film on a checkerboard (recreates the renderer)"},
     {"Left/Right, Up/Down", "sun yaw, sun pitch (scenes with a sun)"},
     {"PageUp / PageDown", "sun intensity x1.25 / /1.25"},
     {"1 ... 5", "film: window size, 320x240, 640x480, 1280x720, 1920x1080"},
     {"N", "next OpenCL device"},
     {"F2", "save the image (PNG and EXR)"},
-    {"drop a file", "open a .gltf / .glb (an error keeps the scene)"},
+    {"drop a file", "open a .gltf / .glb, or set a .hdr / .exr as the HDRI (an error keeps the old)"},
     {"Tab", "show / hide the panel"},
     {"H or F1", "this help"},
     {"Esc", "close"},
@@ -121,6 +122,25 @@ void adopt_scene(App& app, const SceneDesc& desc) {
   app.post();
 }
 
+void set_hdri(App& app, const std::string& path) {
+  std::snprintf(app.hdri_path, sizeof app.hdri_path, "%s", path.c_str());
+  const uint64_t g = app.worker->set_environment_map(path);
+  app.posted.emplace_back(g, Clock::now());
+}
+
+void set_transparent(App& app, bool on) {
+  app.state.image.transparent = on ? 1 : 0;
+  if (on) app.state.flags |= CLPT_RENDER_TRANSPARENT;
+  else app.state.flags &= ~CLPT_RENDER_TRANSPARENT;
+  app.post();
+}
+
+void switch_device(App& app, uint32_t index) {
+  if (index >= app.devices.size() || index == app.device_index) return;
+  app.device_index = index;
+  app.worker->switch_device(index);
+}
+
 void save_image(App& app) {
   std::string base = app.save_path;
   for (const char* ext : {".png", ".exr", ".pfm"}) {
@@ -185,10 +205,10 @@ void on_key(App& app, int key, int action, int mods) {
     case GLFW_KEY_MINUS: s.image.exposure_ev -= 0.5f; break;
     case GLFW_KEY_EQUAL: s.image.exposure_ev += 0.5f; break;
     case GLFW_KEY_T:
-      if (!repeat) s.image.tonemap = clpt_tonemap((int(s.image.tonemap) + 1) % 3);
+      if (!repeat) s.image.tonemap = clpt_tonemap((int(s.image.tonemap) + 1) % 4);
       break;
     case GLFW_KEY_B:
-      if (!repeat) s.image.transparent = !s.image.transparent;
+      if (!repeat) set_transparent(app, !s.image.transparent);
       break;
     case GLFW_KEY_LEFT: app.sun.yaw_deg -= 5.0f; edit_sun(app); break;
     case GLFW_KEY_RIGHT: app.sun.yaw_deg += 5.0f; edit_sun(app); break;
@@ -208,10 +228,8 @@ void on_key(App& app, int key, int action, int mods) {
       }
       break;
     case GLFW_KEY_N:
-      if (!repeat && app.devices.size() > 1) {
-        app.device_index = (app.device_index + 1) % uint32_t(app.devices.size());
-        app.worker->switch_device(app.device_index);
-      }
+      if (!repeat && app.devices.size() > 1)
+        switch_device(app, (app.device_index + 1) % uint32_t(app.devices.size()));
       break;
     case GLFW_KEY_F2:
       if (!repeat) save_image(app);
@@ -257,8 +275,18 @@ void on_scroll(App& app, double /*dx*/, double dy) {
                    app.display.height());
 }
 
+bool is_environment_path(const std::string& path) {
+  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".hdr" || ext == ".exr";
+}
+
 void on_drop(App& app, const std::string& path) {
   app.redraws = 3;
+  if (is_environment_path(path)) {
+    set_hdri(app, path);
+    return;
+  }
   std::snprintf(app.open_path, sizeof app.open_path, "%s", path.c_str());
   app.worker->load(path);
 }

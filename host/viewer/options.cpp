@@ -25,9 +25,18 @@ const char* const kViewHelp =
     "  --max-depth D        maximum scattering events per path (default 16)\n"
     "  --seed S             random seed, as `clpt render --seed` (default 0)\n"
     "  --exposure EV        exposure in stops (default 0)\n"
-    "  --tonemap NAME       clamp, reinhard or aces (default clamp)\n"
+    "  --tonemap NAME       clamp, reinhard, aces or agx (default clamp)\n"
     "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
-    "  --transparent        show coverage: a checkerboard behind pixels that miss the scene\n"
+    "  --hdri FILE          equirectangular environment map (.hdr or .exr), as `clpt render --hdri`;\n"
+    "                       dropping a .hdr / .exr onto the window sets it too\n"
+    "  --hdri-strength S    radiance multiplier of the map (default 1)\n"
+    "  --hdri-rotation DEG  turns the map about +Y, counter-clockwise seen from above (default 0)\n"
+    "  --sun-angle DEG      angular diameter of the scene's directional light, 0 <= DEG < 90\n"
+    "                       (default 0: a delta light; the real sun is about 0.53)\n"
+    "  --transparent        transparent film, as `clpt render --transparent`: escaped camera rays\n"
+    "                       give alpha 0, shown on a checkerboard\n"
+    "  --sampler NAME       sobol (default) or independent, as `clpt render --sampler`\n"
+    "  --no-energy-compensation  the single-scattering glTF BRDF, as `clpt render`\n"
     "  --cache-dir DIR      kernel binary cache folder (default $XDG_CACHE_HOME/clpt); '' disables\n"
     "  --hide-panel         start with the settings panel hidden (Tab toggles it)\n"
     "  -h, --help           this text\n"
@@ -47,6 +56,12 @@ const char* const kViewHelp =
     "                         screenshot FILE.png     the image region of the framebuffer\n"
     "                         screenshot-window FILE  the whole window, panel and HUD included\n"
     "                         wait-samples N          hold the script until the image has N spp\n"
+    "                         hdri FILE               load an environment map (panel's Load)\n"
+    "                         hdri-remove             remove it (panel's Remove)\n"
+    "                         hdri-strength S         HDRI strength (panel's slider)\n"
+    "                         hdri-rotation DEG       HDRI rotation (panel's slider)\n"
+    "                         sun-angle DEG           sun angular diameter (panel's slider)\n"
+    "                         device INDEX            render on device INDEX (panel's combo)\n"
     "                         close                   close the window\n"
     "  --screenshot FILE    at exit, after the image reached --spp-limit (if given), write the\n"
     "                       image region of the framebuffer (glReadPixels) as PNG\n"
@@ -185,6 +200,28 @@ bool parse_script(const std::string& text, const std::string& name, std::vector<
     } else if (cmd == "wait-samples") {
       if (!need(1) || !parse_uint(w[2], 1, 1u << 30, &c.n)) return bad("usage: FRAME wait-samples N");
       c.kind = ScriptCommand::Kind::WaitSamples;
+    } else if (cmd == "hdri") {
+      if (!need(1)) return bad("usage: FRAME hdri FILE");
+      c.kind = ScriptCommand::Kind::Hdri;
+      c.text = w[2];
+    } else if (cmd == "hdri-remove") {
+      if (!need(0)) return bad("usage: FRAME hdri-remove");
+      c.kind = ScriptCommand::Kind::HdriRemove;
+    } else if (cmd == "hdri-strength") {
+      if (!need(1) || !parse_double(w[2], &c.x) || c.x < 0 || c.x > 1e30)
+        return bad("usage: FRAME hdri-strength S (a number >= 0)");
+      c.kind = ScriptCommand::Kind::HdriStrength;
+    } else if (cmd == "hdri-rotation") {
+      if (!need(1) || !parse_double(w[2], &c.x) || std::fabs(c.x) > 1e6)
+        return bad("usage: FRAME hdri-rotation DEG");
+      c.kind = ScriptCommand::Kind::HdriRotation;
+    } else if (cmd == "sun-angle") {
+      if (!need(1) || !parse_double(w[2], &c.x) || c.x < 0 || c.x >= 90)
+        return bad("usage: FRAME sun-angle DEG (0 <= DEG < 90)");
+      c.kind = ScriptCommand::Kind::SunAngle;
+    } else if (cmd == "device") {
+      if (!need(1) || !parse_uint(w[2], 0, 1023, &c.n)) return bad("usage: FRAME device INDEX");
+      c.kind = ScriptCommand::Kind::Device;
     } else if (cmd == "close") {
       if (!need(0)) return bad("usage: FRAME close");
       c.kind = ScriptCommand::Kind::Close;
@@ -217,6 +254,29 @@ bool parse_options(int argc, char** argv, Options* o, std::string* error) {
       o->help = true;
     } else if (a == "--transparent") {
       o->image.transparent = 1;
+      o->render.flags |= CLPT_RENDER_TRANSPARENT;
+    } else if (a == "--no-energy-compensation") {
+      o->render.flags &= ~CLPT_RENDER_ENERGY_COMPENSATION;
+    } else if (a == "--sampler") {
+      if (!value(&v) || (v != "sobol" && v != "independent")) return fail("--sampler needs sobol or independent");
+      if (v == "independent") o->render.flags |= CLPT_RENDER_INDEPENDENT_SAMPLER;
+      else o->render.flags &= ~CLPT_RENDER_INDEPENDENT_SAMPLER;
+    } else if (a == "--hdri") {
+      if (!value(&o->hdri) || o->hdri.empty()) return fail("--hdri needs a file (.hdr or .exr)");
+    } else if (a == "--hdri-strength") {
+      double x = 0;
+      if (!value(&v) || !parse_double(v, &x) || x < 0 || x > 1e30) return fail("--hdri-strength needs a number >= 0");
+      o->env.strength = static_cast<float>(x);
+    } else if (a == "--hdri-rotation") {
+      double x = 0;
+      if (!value(&v) || !parse_double(v, &x) || std::fabs(x) > 1e6) return fail("--hdri-rotation needs degrees");
+      o->env.rotation_deg = static_cast<float>(x);
+    } else if (a == "--sun-angle") {
+      double x = 0;
+      if (!value(&v) || !parse_double(v, &x) || x < 0 || x >= 90)
+        return fail("--sun-angle needs a diameter in degrees, 0 <= DEG < 90");
+      o->sun_angle = static_cast<float>(x);
+      o->have_sun_angle = true;
     } else if (a == "--log") {
       o->log = true;
     } else if (a == "--hide-panel") {
@@ -237,7 +297,7 @@ bool parse_options(int argc, char** argv, Options* o, std::string* error) {
       o->image.exposure_ev = static_cast<float>(ev);
     } else if (a == "--tonemap") {
       if (!value(&v) || clpt_tonemap_from_name(v.c_str(), &o->image.tonemap) != CLPT_OK)
-        return fail("--tonemap needs clamp, reinhard or aces");
+        return fail("--tonemap needs clamp, reinhard, aces or agx");
     } else if (a == "--background") {
       float c[3];
       char tail = 0;

@@ -22,6 +22,12 @@ struct ScriptCommand {
     Screenshot,       // screenshot FILE.png: the image region of the framebuffer
     ScreenshotWindow, // screenshot-window FILE.png: the whole window, panel and HUD included
     WaitSamples,      // wait-samples N: hold the script until the shown image has N samples
+    Hdri,             // hdri FILE: load an environment map, as the panel's Load button
+    HdriRemove,       // hdri-remove: back to the constant background
+    HdriStrength,     // hdri-strength S
+    HdriRotation,     // hdri-rotation DEG
+    SunAngle,         // sun-angle DEG: the sun's angular diameter
+    Device,           // device INDEX: switch devices, as the panel's combo
     Close             // close: as if the window's close button were pressed
   };
   uint64_t frame = 0;
@@ -29,8 +35,8 @@ struct ScriptCommand {
   int key = 0;              // GLFW key code (Key)
   double seconds = 0.0;     // hold time (Key)
   double x = 0.0, y = 0.0;  // deltas / position / scroll (y)
-  uint32_t n = 0, m = 0;    // Resize W H, WaitSamples N
-  std::string text;         // path (Drop, Screenshot)
+  uint32_t n = 0, m = 0;    // Resize W H, WaitSamples N, Device INDEX
+  std::string text;         // path (Drop, Screenshot, Hdri)
   int line = 0;             // in the script file, for messages
 };
 
@@ -43,6 +49,10 @@ struct Options {
   uint32_t spp_limit = 0;   // 0 = none
   clpt_renderer_settings render{};
   clpt_image_settings image{};
+  std::string hdri;         // --hdri: environment map (.hdr / .exr)
+  clpt_environment env{1.0f, 0.0f, 0};  // --hdri-strength, --hdri-rotation
+  float sun_angle = 0.0f;   // --sun-angle: angular diameter in degrees
+  bool have_sun_angle = false;
   bool help = false;
   // Scripted mode
   uint64_t frames = 0;      // --frames: close after this many frames (0 = run until closed)

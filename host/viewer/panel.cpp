@@ -12,7 +12,7 @@ namespace clpt_view {
 namespace {
 
 constexpr float kRadToDeg = 57.2957795f;
-const char* const kTonemaps[] = {"clamp", "Reinhard", "ACES"};
+const char* const kTonemaps[] = {"clamp", "Reinhard", "ACES", "AgX"};
 
 std::string format(const char* fmt, double a, double b = 0.0) {
   char buf[128];
@@ -80,6 +80,8 @@ std::string hud_text(App& app, const WorkerStatus& st, bool with_device) {
 
 void draw_panel(App& app) {
   const WorkerStatus st = app.worker->status();
+  // A device switch that failed leaves the worker on its old device: the combo follows it.
+  if (!app.worker->busy()) app.device_index = st.device_index;
   hud_overlay(app, st);
   if (app.show_help) help_window(app);
   if (!app.show_panel) return;
@@ -102,7 +104,27 @@ void draw_panel(App& app) {
     ImGui::SameLine();
     if (ImGui::Button("Open") && app.open_path[0]) app.worker->load(app.open_path);
     ImGui::TextDisabled("or drop a file onto the window");
-    ImGui::TextDisabled("HDRI environments: not in the renderer yet");
+  }
+
+  if (ImGui::CollapsingHeader("Environment (HDRI)", app.opts.hdri.empty() ? 0 : ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (st.hdri.empty()) {
+      ImGui::TextDisabled("no HDRI: escaped rays see the background");
+    } else {
+      const size_t slash = st.hdri.find_last_of('/');
+      ImGui::Text("HDRI: %s", slash == std::string::npos ? st.hdri.c_str() : st.hdri.c_str() + slash + 1);
+      if (!st.hdri_warnings.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", st.hdri_warnings.c_str());
+    }
+    ImGui::InputTextWithHint("##hdri", ".hdr / .exr path", app.hdri_path, sizeof app.hdri_path);
+    ImGui::SameLine();
+    if (ImGui::Button("Load") && app.hdri_path[0]) set_hdri(app, app.hdri_path);
+    ImGui::TextDisabled("or drop a .hdr / .exr file here");
+    // Strength and rotation are launch parameters: dragging them never rebuilds the kernel.
+    if (ImGui::SliderFloat("strength", &s.env.strength, 0.0f, 100.0f, "%.3g", ImGuiSliderFlags_Logarithmic))
+      s.env.strength = std::isfinite(s.env.strength) ? std::max(s.env.strength, 0.0f) : 1.0f;  // typed in
+    ImGui::SliderFloat("rotation", &s.env.rotation_deg, -180.0f, 180.0f, "%.1f deg", ImGuiSliderFlags_AlwaysClamp);
+    bool uniform = s.env.uniform_sampling != 0;
+    if (ImGui::Checkbox("uniform sampling (for comparison)", &uniform)) s.env.uniform_sampling = uniform ? 1 : 0;
+    if (!st.hdri.empty() && ImGui::Button("Remove HDRI")) set_hdri(app, "");
   }
 
   if (ImGui::CollapsingHeader("Camera")) {
@@ -137,7 +159,9 @@ void draw_panel(App& app) {
       if (app.sun.use_temperature)
         changed |= ImGui::SliderFloat("kelvin", &app.sun.temperature_k, 1700.0f, 25000.0f, "%.0f K");
       if (changed) s.sun = sun_from_edit(app.sun);
-      ImGui::TextDisabled("angular radius: not in the renderer yet");
+      // 0 is glTF's delta light; the real sun is about 0.53 degrees across.
+      ImGui::SliderFloat("angular diameter", &s.sun_angle_deg, 0.0f, 89.9f, "%.2f deg",
+                         ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_AlwaysClamp);
     } else {
       ImGui::TextDisabled("no sun: the scene has no directional light");
     }
@@ -153,10 +177,18 @@ void draw_panel(App& app) {
     if (ImGui::SliderInt("max depth", &depth, 0, 64)) s.max_depth = uint32_t(depth);
     ImGui::ColorEdit3("background", s.background, ImGuiColorEditFlags_Float | ImGuiColorEditFlags_HDR);
     bool transparent = s.image.transparent != 0;
-    if (ImGui::Checkbox("transparent background", &transparent)) s.image.transparent = transparent;
+    if (ImGui::Checkbox("transparent background", &transparent)) set_transparent(app, transparent);
+    // Renderer flags: the C API takes them at creation, so each toggle makes a new renderer (the
+    // same kernel, from the cache).
+    bool compensation = (s.flags & CLPT_RENDER_ENERGY_COMPENSATION) != 0;
+    if (ImGui::Checkbox("energy compensation (GGX)", &compensation))
+      s.flags = compensation ? s.flags | CLPT_RENDER_ENERGY_COMPENSATION : s.flags & ~CLPT_RENDER_ENERGY_COMPENSATION;
+    bool independent = (s.flags & CLPT_RENDER_INDEPENDENT_SAMPLER) != 0;
+    if (ImGui::Checkbox("independent sampler", &independent))
+      s.flags = independent ? s.flags | CLPT_RENDER_INDEPENDENT_SAMPLER : s.flags & ~CLPT_RENDER_INDEPENDENT_SAMPLER;
     ImGui::SliderFloat("exposure", &s.image.exposure_ev, -10.0f, 10.0f, "%.1f EV");
     int tm = int(s.image.tonemap);
-    if (ImGui::Combo("tonemap", &tm, kTonemaps, 3)) s.image.tonemap = clpt_tonemap(tm);
+    if (ImGui::Combo("tonemap", &tm, kTonemaps, 4)) s.image.tonemap = clpt_tonemap(tm);
   }
 
   if (ImGui::CollapsingHeader("Film and device")) {
@@ -182,15 +214,12 @@ void draw_panel(App& app) {
     const std::string dev = app.device_index < app.devices.size() ? app.devices[app.device_index] : "?";
     if (ImGui::BeginCombo("device", dev.c_str())) {
       for (uint32_t i = 0; i < app.devices.size(); ++i) {
-        if (ImGui::Selectable(app.devices[i].c_str(), i == app.device_index) && i != app.device_index) {
-          app.device_index = i;
-          app.worker->switch_device(i);
-        }
+        if (ImGui::Selectable(app.devices[i].c_str(), i == app.device_index)) switch_device(app, i);
       }
       ImGui::EndCombo();
     }
-    ImGui::Text("kernel: %s in %.2f s, %u built", st.kernel_from_cache ? "from cache" : "compiled",
-                st.kernel_build_seconds, st.renderers_created);
+    ImGui::Text("kernel: %s in %.2f s, %u built, %u renderers", st.kernel_from_cache ? "from cache" : "compiled",
+                st.kernel_build_seconds, st.kernel_builds, st.renderers_created);
     ImGui::Text("zoom %.0f%%", app.view.zoom * 100.0);
     ImGui::SameLine();
     if (ImGui::Button("Fit")) app.view = ViewTransform{};

@@ -17,6 +17,9 @@ constexpr uint32_t kMaxBatch = 4096;
 
 bool same_camera(const clpt_camera& a, const clpt_camera& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same_sun(const clpt_sun& a, const clpt_sun& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_env(const clpt_environment& a, const clpt_environment& b) {
+  return a.strength == b.strength && a.rotation_deg == b.rotation_deg && a.uniform_sampling == b.uniform_sampling;
+}
 bool same_image(const clpt_image_settings& a, const clpt_image_settings& b) {
   return a.exposure_ev == b.exposure_ev && a.tonemap == b.tonemap && a.transparent == b.transparent;
 }
@@ -28,7 +31,9 @@ bool film_differs(const RenderState& a, const RenderState& b) {
   return !same_scene || (same_scene && !same_camera(a.camera, b.camera)) ||
          (same_scene && b.has_sun && a.has_sun && !same_sun(a.sun, b.sun)) || a.width != b.width ||
          a.height != b.height || a.max_depth != b.max_depth ||
-         std::memcmp(a.background, b.background, sizeof a.background) != 0;
+         std::memcmp(a.background, b.background, sizeof a.background) != 0 ||
+         (a.has_sun && b.has_sun && a.sun_angle_deg != b.sun_angle_deg) || !same_env(a.env, b.env) ||
+         a.flags != b.flags;
 }
 
 bool any_differs(const RenderState& a, const RenderState& b) {
@@ -64,10 +69,15 @@ SceneDesc RenderWorker::describe(clpt_scene scene, clpt_renderer renderer, const
 
 RenderWorker::RenderWorker(clpt_context ctx, clpt_scene scene, clpt_renderer renderer,
                            uint32_t device_index, const clpt_renderer_settings& settings,
-                           const RenderState& state, const SceneDesc& desc,
+                           const RenderState& state, const SceneDesc& desc, const std::string& hdri,
                            std::function<void()> wake)
     : ctx_(ctx), scene_(scene), renderer_(renderer), settings_(settings), applied_(state),
       seen_(state), wanted_(state), desc_(desc), wake_(std::move(wake)) {
+  settings_.flags = state.flags;
+  hdri_ = hdri;
+  status_.hdri = hdri;
+  status_.hdri_warnings = hdri.empty() ? "" : clpt_renderer_environment_warnings(renderer_);
+  note_kernel(renderer_);
   status_.device_index = device_index;
   clpt_device_info di{};
   if (clpt_device_get_info(ctx_, device_index, &di) == CLPT_OK) status_.device = di.name;
@@ -150,6 +160,19 @@ void RenderWorker::switch_device(uint32_t device_index) {
   cv_.notify_all();
 }
 
+uint64_t RenderWorker::set_environment_map(const std::string& path) {
+  uint64_t generation = 0;
+  {
+    std::lock_guard<std::mutex> lk(mutex_);
+    env_maps_.push_back(path);
+    generation = ++generation_;
+  }
+  cv_.notify_all();
+  std::lock_guard<std::mutex> lk(active_mutex_);
+  if (renderer_) clpt_renderer_cancel(renderer_);
+  return generation;
+}
+
 void RenderWorker::save(const std::string& path) {
   {
     std::lock_guard<std::mutex> lk(mutex_);
@@ -160,7 +183,8 @@ void RenderWorker::save(const std::string& path) {
 
 bool RenderWorker::busy() {
   std::lock_guard<std::mutex> lk(mutex_);
-  return loading_ || !loads_.empty() || device_request_ >= 0 || desc_.serial > taken_serial_;
+  return loading_ || !loads_.empty() || !env_maps_.empty() || device_request_ >= 0 ||
+         desc_.serial > taken_serial_;
 }
 
 bool RenderWorker::take_frame(Frame* frame) {
@@ -184,11 +208,19 @@ bool RenderWorker::take_scene(uint64_t serial, SceneDesc* desc) {
   return true;
 }
 
+std::vector<std::string> RenderWorker::take_errors() {
+  std::vector<std::string> out;
+  std::lock_guard<std::mutex> lk(mutex_);
+  out.swap(errors_);
+  return out;
+}
+
 void RenderWorker::set_error(const std::string& e) {
   {
     std::lock_guard<std::mutex> lk(mutex_);
     status_.error = e;
     status_.busy.clear();
+    if (errors_.size() < 64) errors_.push_back(e);
   }
   wake_();
 }
@@ -201,9 +233,27 @@ void RenderWorker::set_busy(const std::string& what) {
   wake_();
 }
 
-// Creates a renderer for `scene` on `device_index` with the applied film size and settings and
-// makes it the active one. On failure the old renderer stays and *error says why.
-bool RenderWorker::replace_renderer(clpt_scene scene, uint32_t device_index, std::string* error) {
+// Counts a kernel build when the program of `r` is not the one seen last: its build options
+// (the scene's and the HDRI's features) or its build time (a measured wall time, new for each build
+// or cache load) changed. So the count shows that strength, rotation and sun angle rebuild nothing.
+void RenderWorker::note_kernel(clpt_renderer r) {
+  clpt_render_stats rs{};
+  if (clpt_renderer_get_stats(r, &rs) != CLPT_OK) return;
+  if (rs.build_options == kernel_options_ && rs.kernel_build_seconds == kernel_seconds_) return;
+  kernel_options_ = rs.build_options;
+  kernel_seconds_ = rs.kernel_build_seconds;
+  std::lock_guard<std::mutex> lk(mutex_);
+  status_.kernel_builds++;
+  status_.kernel_build_seconds = rs.kernel_build_seconds;
+  status_.kernel_from_cache = rs.kernel_from_cache != 0;
+}
+
+// Creates a renderer for `scene` on `device_index` with the applied film size, settings and
+// environment (map, strength, rotation, sun angle) and makes it the active one. On failure the old
+// renderer stays and *error says why. *warning is set when the HDRI could not be set again (the
+// file changed or went away): the new renderer then renders without it.
+bool RenderWorker::replace_renderer(clpt_scene scene, uint32_t device_index, std::string* error,
+                                    std::string* warning) {
   clpt_renderer_settings s = settings_;
   s.width = applied_.width;
   s.height = applied_.height;
@@ -214,6 +264,22 @@ bool RenderWorker::replace_renderer(clpt_scene scene, uint32_t device_index, std
     *error = clpt_context_last_error(ctx_);
     return false;
   }
+  note_kernel(fresh);
+  // The API takes the map by path only, so a new renderer reads the file again (and rebuilds its
+  // kernel with the HDRI code: two programs, both cached after the first time).
+  std::string hdri_warnings;
+  if (!hdri_.empty()) {
+    if (clpt_renderer_set_environment_map(fresh, hdri_.c_str()) == CLPT_OK) {
+      note_kernel(fresh);
+      hdri_warnings = clpt_renderer_environment_warnings(fresh);
+    } else {
+      *warning = "the HDRI could not be set again: " + std::string(clpt_renderer_last_error(fresh)) +
+                 " (rendering without it)";
+      hdri_.clear();
+    }
+  }
+  clpt_renderer_set_environment(fresh, &applied_.env);
+  clpt_renderer_set_sun_angle(fresh, applied_.sun_angle_deg);  // fails (harmlessly) without a sun
   clpt_renderer old = nullptr;
   {
     std::lock_guard<std::mutex> lk(active_mutex_);
@@ -221,16 +287,14 @@ bool RenderWorker::replace_renderer(clpt_scene scene, uint32_t device_index, std
     renderer_ = fresh;
   }
   clpt_renderer_release(old);
-  clpt_render_stats rs{};
-  clpt_renderer_get_stats(renderer_, &rs);
   clpt_device_info di{};
   clpt_device_get_info(ctx_, device_index, &di);
   std::lock_guard<std::mutex> lk(mutex_);
   status_.device_index = device_index;
   status_.device = di.name;
   status_.renderers_created++;
-  status_.kernel_build_seconds = rs.kernel_build_seconds;
-  status_.kernel_from_cache = rs.kernel_from_cache != 0;
+  status_.hdri = hdri_;
+  status_.hdri_warnings = hdri_warnings;
   return true;
 }
 
@@ -264,6 +328,17 @@ void RenderWorker::apply(const RenderState& want, bool force) {
   if (same_scene && applied_.has_sun && want.has_sun && (force || !same_sun(want.sun, applied_.sun))) {
     if (check(clpt_renderer_set_sun(renderer_, &want.sun), "sun")) applied_.sun = want.sun;
   }
+  // Strength, rotation and sun angle are launch parameters: note_kernel() below sees no new program.
+  if (force || !same_env(want.env, applied_.env)) {
+    if (check(clpt_renderer_set_environment(renderer_, &want.env), "HDRI")) applied_.env = want.env;
+  }
+  if (!applied_.has_sun) {
+    applied_.sun_angle_deg = want.sun_angle_deg;  // kept for a scene with a sun
+  } else if (force || want.sun_angle_deg != applied_.sun_angle_deg) {
+    if (check(clpt_renderer_set_sun_angle(renderer_, want.sun_angle_deg), "sun angle"))
+      applied_.sun_angle_deg = want.sun_angle_deg;
+  }
+  note_kernel(renderer_);
   applied_.image = want.image;
   applied_.paused = want.paused;
   applied_.spp_limit = want.spp_limit;
@@ -283,8 +358,8 @@ void RenderWorker::load_scene(const std::string& path) {
     std::lock_guard<std::mutex> lk(mutex_);
     device = status_.device_index;
   }
-  std::string error;
-  if (!replace_renderer(scene, device, &error)) {
+  std::string error, warning;
+  if (!replace_renderer(scene, device, &error, &warning)) {
     clpt_scene_release(scene);
     set_error("cannot render " + base_name(path) + ": " + error + " (kept the previous scene)");
     return;
@@ -306,17 +381,18 @@ void RenderWorker::load_scene(const std::string& path) {
   }
   render_failed_ = false;
   batch_ = 1;
+  if (!warning.empty()) set_error(warning);
   wake_();
 }
 
-void RenderWorker::switch_to(uint32_t device_index) {
+bool RenderWorker::switch_to(uint32_t device_index) {
   clpt_device_info di{};
   clpt_device_get_info(ctx_, device_index, &di);
   set_busy(std::string("building the kernel for ") + di.name + " …");
-  std::string error;
-  if (!replace_renderer(scene_, device_index, &error)) {
+  std::string error, warning;
+  if (!replace_renderer(scene_, device_index, &error, &warning)) {
     set_error(std::string("cannot switch to ") + di.name + ": " + error);
-    return;
+    return false;
   }
   apply(applied_, true);  // the new renderer gets the camera, sun and settings in use
   {
@@ -326,7 +402,47 @@ void RenderWorker::switch_to(uint32_t device_index) {
   }
   render_failed_ = false;
   batch_ = 1;
+  if (!warning.empty()) set_error(warning);
   wake_();
+  return true;
+}
+
+void RenderWorker::load_environment(const std::string& path) {
+  set_busy(path.empty() ? std::string("removing the HDRI …") : "loading the HDRI " + base_name(path) + " …");
+  if (clpt_renderer_set_environment_map(renderer_, path.empty() ? nullptr : path.c_str()) != CLPT_OK) {
+    set_error(std::string("cannot load the HDRI: ") + clpt_renderer_last_error(renderer_) +
+              " (kept the previous environment)");
+    return;
+  }
+  hdri_ = path;
+  note_kernel(renderer_);  // the first map (or removing the last) rebuilds it with(out) HDRI code
+  const std::string warnings = clpt_renderer_environment_warnings(renderer_);
+  {
+    std::lock_guard<std::mutex> lk(mutex_);
+    status_.hdri = path;
+    status_.hdri_warnings = warnings;
+    status_.busy.clear();
+    status_.error.clear();
+    status_.notice = path.empty() ? std::string("removed the HDRI") : "HDRI " + path;
+  }
+  render_failed_ = false;
+  batch_ = 1;
+  wake_();
+}
+
+// The C API sets the flags (transparent film, energy compensation, sampler) at renderer creation
+// only: a new renderer on the same device, with the scene, camera and environment in use. The
+// kernel is the same program (the flags are launch parameters), so it comes from the cache.
+void RenderWorker::change_flags(uint32_t flags) {
+  const uint32_t old = settings_.flags;
+  settings_.flags = flags;
+  uint32_t device = 0;
+  {
+    std::lock_guard<std::mutex> lk(mutex_);
+    device = status_.device_index;
+  }
+  if (!switch_to(device)) settings_.flags = old;
+  applied_.flags = flags;  // also on failure (the error shows): no retry before each batch
 }
 
 void RenderWorker::publish(uint64_t generation) {
@@ -375,14 +491,14 @@ void RenderWorker::run() {
     RenderState want;
     uint64_t generation = 0;
     bool reset = false;
-    std::vector<std::string> loads, saves;
+    std::vector<std::string> loads, saves, env_maps;
     int64_t device = -1;
     {
       std::unique_lock<std::mutex> lk(mutex_);
       // Sleeps (no spinning) while paused, at the sample limit or failed, until the UI posts.
       cv_.wait(lk, [&] {
-        return stop_ || reset_ || !loads_.empty() || !saves_.empty() || device_request_ >= 0 ||
-               any_differs(seen_, wanted_) || can_render();
+        return stop_ || reset_ || !loads_.empty() || !saves_.empty() || !env_maps_.empty() ||
+               device_request_ >= 0 || any_differs(seen_, wanted_) || can_render();
       });
       if (stop_) {
         saves.swap(saves_);  // a save asked for just before closing still happens
@@ -397,15 +513,19 @@ void RenderWorker::run() {
       reset_ = false;
       loads.swap(loads_);
       saves.swap(saves_);
+      env_maps.swap(env_maps_);
       device = device_request_;
       device_request_ = -1;
-      loading_ = !loads.empty() || device >= 0;
+      loading_ = !loads.empty() || !env_maps.empty() || device >= 0;
       status_.idle = false;
     }
 
     // ---- Commands, then the state ----
     for (const std::string& path : loads) load_scene(path);
+    for (const std::string& path : env_maps) load_environment(path);
     if (device >= 0) switch_to(static_cast<uint32_t>(device));
+    const bool recreate = want.flags != applied_.flags;
+    if (recreate) change_flags(want.flags);
     if (loading_) {
       std::lock_guard<std::mutex> lk(mutex_);
       loading_ = false;
@@ -414,7 +534,8 @@ void RenderWorker::run() {
     const bool image_change = !same_image(applied_.image, want.image);
     apply(want, false);
     if (reset) clpt_renderer_reset(renderer_);
-    if (film_change || !loads.empty() || device >= 0) {
+    const bool commands = !loads.empty() || !env_maps.empty() || device >= 0 || recreate;
+    if (film_change || commands) {
       render_failed_ = false;
       batch_ = 1;  // the first image after a change comes after one sample
     }
@@ -461,7 +582,7 @@ void RenderWorker::run() {
       const double render_budget = std::max(kTargetBatchSeconds, 2.0 * readback_s) - readback_s;
       const double want_n = render_s > 0 ? n * render_budget / render_s : 2.0 * n;
       batch_ = static_cast<uint32_t>(std::clamp(want_n, 1.0, std::min(2.0 * n, double(kMaxBatch))));
-    } else if (film_change || image_change || new_generation || !loads.empty() || device >= 0) {
+    } else if (film_change || image_change || new_generation || commands) {
       publish(generation);  // paused or at the limit: show the change (e.g. a new exposure)
     }
     if (!can_render()) {

@@ -28,6 +28,10 @@ struct RenderState {
   float background[3] = {0, 0, 0};  // (film)
   bool has_sun = false;
   clpt_sun sun{};                   // (film) only when has_sun
+  float sun_angle_deg = 0.0f;       // (film) the sun's angular diameter (scenes with a sun)
+  clpt_environment env{1.0f, 0.0f, 0};  // (film) HDRI strength, rotation, sampling
+  uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION;  // (film) CLPT_RENDER_*: the C API takes them
+                                    // at renderer creation only, so a change recreates the renderer
   clpt_image_settings image{};      // read side: re-reads the film, no reset
   bool paused = false;
   uint32_t spp_limit = 0;           // 0 = no limit
@@ -67,6 +71,10 @@ struct WorkerStatus {
   uint32_t renderers_created = 0;   // each one builds (or loads from the cache) a kernel
   double kernel_build_seconds = 0;  // of the renderer in use
   bool kernel_from_cache = false;
+  uint32_t kernel_builds = 0;       // kernels obtained (compiled or from the cache) since start:
+                                    // one per renderer, plus one when an HDRI is first added/removed
+  std::string hdri;                 // the environment map in use ("" none)
+  std::string hdri_warnings;        // of that map ('\n'-separated)
   bool idle = false;                // paused, at the sample limit, or nothing to render
 };
 
@@ -76,9 +84,10 @@ class RenderWorker {
   // worker's thread uses them from now on). `settings` are those the renderer was created with
   // (reused for device switches and scene loads). `wake` is called (from the worker thread) after
   // each published frame or status change: glfwPostEmptyEvent, which is thread-safe.
+  // `hdri` is the environment map already set on the renderer ("" none).
   RenderWorker(clpt_context ctx, clpt_scene scene, clpt_renderer renderer, uint32_t device_index,
                const clpt_renderer_settings& settings, const RenderState& state,
-               const SceneDesc& desc, std::function<void()> wake);
+               const SceneDesc& desc, const std::string& hdri, std::function<void()> wake);
   ~RenderWorker();  // stop(), then releases the renderer, the scene and the context
   // Cancels the batch in flight (it ends after its current launch) and joins the thread. Returns
   // whether a batch was in flight. Idempotent.
@@ -93,12 +102,18 @@ class RenderWorker {
   void load(const std::string& path);         // load a scene; on failure the old one stays
   void switch_device(uint32_t device_index);  // same scene and state on another device
   void save(const std::string& path);         // .png / .exr / .pfm of the film as it is
+  // Loads an environment map (.hdr / .exr; "" removes it). On failure the previous environment
+  // stays and the error shows. Returns the new generation (the film restarts).
+  uint64_t set_environment_map(const std::string& path);
 
-  // Whether a scene load or device switch is queued or under way, or a loaded scene not yet taken.
+  // Whether a scene load, HDRI load or device switch is queued or under way, or a loaded scene not
+  // yet taken.
   bool busy();
   // Moves the newest frame into *frame if there is one the UI has not taken; returns whether.
   bool take_frame(Frame* frame);
   WorkerStatus status();
+  // The errors reported since the last call, oldest first (for --log; status() has the last one).
+  std::vector<std::string> take_errors();
   // The newest scene description if its serial is newer than `serial`.
   bool take_scene(uint64_t serial, SceneDesc* desc);
 
@@ -110,8 +125,11 @@ class RenderWorker {
   void run();
   void apply(const RenderState& want, bool force);
   void load_scene(const std::string& path);
-  void switch_to(uint32_t device_index);
-  bool replace_renderer(clpt_scene scene, uint32_t device_index, std::string* error);
+  bool switch_to(uint32_t device_index);
+  void load_environment(const std::string& path);
+  void change_flags(uint32_t flags);
+  bool replace_renderer(clpt_scene scene, uint32_t device_index, std::string* error, std::string* warning);
+  void note_kernel(clpt_renderer r);  // counts a kernel build if r's program is a new one
   void publish(uint64_t generation);
   void save_all(const std::vector<std::string>& paths);
   bool can_render() const;
@@ -129,6 +147,9 @@ class RenderWorker {
   uint32_t film_samples_ = 0;
   uint32_t batch_ = 1;               // samples in the next batch (adapted to kTargetBatchSeconds)
   bool render_failed_ = false;       // a launch failed: wait for a change instead of retrying
+  std::string hdri_;                 // the environment map set on renderer_ ("" none)
+  std::string kernel_options_;       // the program of renderer_ as note_kernel() last saw it
+  double kernel_seconds_ = -1.0;
   bool trace_ = false;               // $CLPT_VIEW_TRACE: one line per batch on stderr
   std::atomic<bool> in_batch_{false};
   std::vector<uint8_t> back_;
@@ -140,13 +161,14 @@ class RenderWorker {
   RenderState wanted_;
   uint64_t generation_ = 0;
   bool reset_ = false;
-  std::vector<std::string> loads_, saves_;
+  std::vector<std::string> loads_, saves_, env_maps_;
   int64_t device_request_ = -1;
   bool loading_ = false;             // a load or device switch is under way
   uint64_t taken_serial_ = 0;        // the newest scene the UI has taken
   Frame ready_;
   bool ready_fresh_ = false;
   WorkerStatus status_;
+  std::vector<std::string> errors_;  // since the last take_errors(), at most a few dozen
   SceneDesc desc_;
 
   std::mutex active_mutex_;  // guards renderer_ against release while post() cancels it

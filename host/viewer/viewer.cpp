@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -81,8 +82,12 @@ void scroll_callback(GLFWwindow* w, double dx, double dy) {
   ImGui_ImplGlfw_ScrollCallback(w, dx, dy);
   if (!ImGui::GetIO().WantCaptureMouse) on_scroll(*app_of(w), dx, dy);
 }
+// One scene and one map at a time: the last of each kind dropped together.
 void drop_callback(GLFWwindow* w, int count, const char** paths) {
-  if (count > 0) on_drop(*app_of(w), paths[count - 1]);  // one scene at a time: the last one
+  int scene = -1, map = -1;
+  for (int i = 0; i < count; ++i) (is_environment_path(paths[i]) ? map : scene) = i;
+  if (scene >= 0) on_drop(*app_of(w), paths[scene]);
+  if (map >= 0) on_drop(*app_of(w), paths[map]);
 }
 void framebuffer_callback(GLFWwindow* w, int width, int height) { on_framebuffer_size(*app_of(w), width, height); }
 void focus_callback(GLFWwindow* w, int focused) {
@@ -169,6 +174,24 @@ class Script {
       case K::WaitSamples:
         waiting_ = c.n;
         wait_start_ = Clock::now();
+        break;
+      case K::Hdri: set_hdri(app_, c.text); break;
+      case K::HdriRemove: set_hdri(app_, ""); break;
+      case K::HdriStrength:
+        app_.state.env.strength = float(c.x);
+        app_.post();
+        break;
+      case K::HdriRotation:
+        app_.state.env.rotation_deg = float(c.x);
+        app_.post();
+        break;
+      case K::SunAngle:
+        app_.state.sun_angle_deg = float(c.x);
+        app_.post();
+        break;
+      case K::Device:
+        if (c.n < app_.devices.size()) switch_device(app_, c.n);
+        else std::fprintf(stderr, "clpt: warning: script line %d: no device %u (%zu devices)\n", c.line, c.n, app_.devices.size());
         break;
       case K::Close: app_.close_requested = true; break;
     }
@@ -258,6 +281,10 @@ int clpt_view_main(int argc, char** argv) {
     return fail(clpt_context_last_error(setup.ctx));
   for (uint32_t i = 0; i < clpt_scene_warning_count(setup.scene); ++i)
     std::fprintf(stderr, "clpt: warning: %s\n", clpt_scene_warning(setup.scene, i));
+  // A missing map is reported before a window opens, as a missing scene is; a map that cannot be
+  // read is reported when the renderer loads it (the renderer needs the window's size first).
+  if (!o.hdri.empty() && !std::ifstream(o.hdri, std::ios::binary))
+    return fail("--hdri: cannot open '" + o.hdri + "'");
   return run_window(app, setup);
 }
 
@@ -293,11 +320,29 @@ int run_window(App& app, Setup& setup) {
   clpt_renderer_settings rs = o.render;
   rs.width = uint32_t(std::max(app.fb_w, 1));
   rs.height = uint32_t(std::max(app.fb_h, 1));
-  if (clpt_renderer_create(setup.ctx, setup.scene, int32_t(setup.device), &rs, &setup.renderer) != CLPT_OK) {
+  auto close_window = [&](const std::string& msg) {
     app.display.release();
     glfwDestroyWindow(app.window);
     glfwTerminate();
-    return fail(clpt_context_last_error(setup.ctx));
+    return fail(msg);
+  };
+  if (clpt_renderer_create(setup.ctx, setup.scene, int32_t(setup.device), &rs, &setup.renderer) != CLPT_OK)
+    return close_window(clpt_context_last_error(setup.ctx));
+  // ---- The environment, as `clpt render` sets it ----
+  if (!o.hdri.empty()) {
+    if (clpt_renderer_set_environment_map(setup.renderer, o.hdri.c_str()) != CLPT_OK)
+      return close_window(std::string("--hdri: ") + clpt_renderer_last_error(setup.renderer));
+    if (*clpt_renderer_environment_warnings(setup.renderer))
+      std::fprintf(stderr, "clpt: warning: %s\n", clpt_renderer_environment_warnings(setup.renderer));
+  }
+  if (clpt_renderer_set_environment(setup.renderer, &o.env) != CLPT_OK)
+    return close_window(clpt_renderer_last_error(setup.renderer));
+  if (o.have_sun_angle) {
+    const clpt_status sa = clpt_renderer_set_sun_angle(setup.renderer, o.sun_angle);
+    if (sa == CLPT_ERROR_UNSUPPORTED)
+      std::fprintf(stderr, "clpt: warning: --sun-angle: the scene has no sun (kept for a scene with one)\n");
+    else if (sa != CLPT_OK)
+      return close_window(clpt_renderer_last_error(setup.renderer));
   }
   uint32_t device_count = 0;
   clpt_device_count(setup.ctx, &device_count);
@@ -323,6 +368,10 @@ int run_window(App& app, Setup& setup) {
   }
   s.image = o.image;
   s.spp_limit = o.spp_limit;
+  s.env = o.env;
+  s.sun_angle_deg = o.sun_angle;
+  s.flags = rs.flags;
+  std::snprintf(app.hdri_path, sizeof app.hdri_path, "%s", o.hdri.c_str());
   app.show_panel = !o.hide_panel;
   if (o.log) {
     clpt_render_stats stats{};
@@ -333,7 +382,7 @@ int run_window(App& app, Setup& setup) {
   }
   // The worker owns the handles from here on.
   app.worker = std::make_unique<RenderWorker>(setup.ctx, setup.scene, setup.renderer, setup.device, rs,
-                                              s, app.scene, [] { glfwPostEmptyEvent(); });
+                                              s, app.scene, o.hdri, [] { glfwPostEmptyEvent(); });
   setup.ctx = nullptr;
   setup.scene = nullptr;
   setup.renderer = nullptr;
@@ -395,6 +444,8 @@ int run_window(App& app, Setup& setup) {
 
     SceneDesc desc;
     if (app.worker->take_scene(app.scene.serial, &desc)) adopt_scene(app, desc);
+    for (const std::string& e : app.worker->take_errors())
+      if (o.log) std::printf("error: %s (t=%.3f)\n", e.c_str(), app.now_s());
     moving = update_motion(app, dt);
 
     std::vector<std::string> shots, window_shots;
@@ -521,12 +572,13 @@ int run_window(App& app, Setup& setup) {
   if (o.log) {
     std::printf("closed: batch in flight %s, worker stopped in %.1f ms\n", was_rendering ? "yes" : "no", stop_ms);
     std::printf("summary frames=%llu images=%llu draws=%llu draw_ms_mean=%.2f renderers_created=%u "
-                "latency_ms_median=%.1f latency_ms_max=%.1f latency_count=%zu device=\"%s\"\n",
+                "kernel_builds=%u latency_ms_median=%.1f latency_ms_max=%.1f latency_count=%zu hdri=\"%s\" "
+                "device=\"%s\"\n",
                 static_cast<unsigned long long>(frames), static_cast<unsigned long long>(images),
                 static_cast<unsigned long long>(draws), draws ? draw_ms / double(draws) : 0.0,
-                status.renderers_created, median(app.latencies_ms),
+                status.renderers_created, status.kernel_builds, median(app.latencies_ms),
                 app.latencies_ms.empty() ? 0.0 : *std::max_element(app.latencies_ms.begin(), app.latencies_ms.end()),
-                app.latencies_ms.size(), status.device.c_str());
+                app.latencies_ms.size(), status.hdri.c_str(), status.device.c_str());
     if (!status.error.empty()) std::printf("last error: %s\n", status.error.c_str());
   }
   ImGui_ImplOpenGL3_Shutdown();

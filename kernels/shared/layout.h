@@ -62,7 +62,9 @@ typedef float clpt_float;
 #define CLPT_FEATURE_ALPHA_BLEND 0x80u   /* some material is alphaMode BLEND */
 #define CLPT_FEATURE_SINGLE_SIDED 0x100u /* some material is single-sided (back faces invisible) */
 #define CLPT_FEATURE_TEXCOORD_1 0x200u   /* some texture reads TEXCOORD_1 */
-#define CLPT_FEATURE_ALL 0x3ffu
+#define CLPT_FEATURE_ENVIRONMENT 0x400u  /* an HDRI environment map (set on the renderer) */
+#define CLPT_FEATURE_PUNCTUAL 0x800u     /* KHR_lights_punctual point / spot lights */
+#define CLPT_FEATURE_ALL 0xfffu
 
 /* Texture.flags: texel format, wrap mode per axis, filters (glTF sampler). */
 #define CLPT_TEXTURE_RGBA16 0x1u            /* 2 uints a texel (R|G<<16, B|A<<16); else RGBA8 in 1 uint */
@@ -83,6 +85,10 @@ typedef float clpt_float;
 #define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance (alpha 0) */
 #define CLPT_RENDER_INDEPENDENT_SAMPLER 0x4u /* independent random numbers instead of the
                                                 low-discrepancy sequence (for comparisons) */
+
+/* Environment sampling strategies (RenderParams.env_sampling). */
+#define CLPT_ENV_SAMPLING_IMPORTANCE 0u /* piecewise-constant over texels, luminance × sin θ */
+#define CLPT_ENV_SAMPLING_UNIFORM 1u    /* uniform over the sphere (the baseline for comparisons) */
 
 /* Camera projections (Camera.projection). */
 #define CLPT_CAMERA_PERSPECTIVE 0u
@@ -213,6 +219,31 @@ typedef struct EmissiveTriangle {
 } EmissiveTriangle;    /* total: 16 bytes */
 CLPT_CHECK_SIZE(EmissiveTriangle, 16);
 
+/* A KHR_lights_punctual point or spot light (W/sr: the glTF intensity in candela used as-is, times
+ * the colour), with its alias-table entry for the power-weighted choice among the lights. Spot
+ * falloff as the extension recommends: s = clamp(cos·angle_scale + angle_offset, 0, 1)², where
+ * cos is the angle to the axis; a point light has angle_scale 0, angle_offset 1. Range window:
+ * clamp(1 − (d / range)⁴, 0, 1), none when range is 0. */
+typedef struct PunctualLight {
+  clpt_float4 position;    /* 16 bytes: xyz world position; w: range (0 = infinite) */
+  clpt_float4 direction;   /* 16 bytes: xyz unit spot axis, the direction light travels; w: 0 */
+  clpt_float4 intensity;   /* 16 bytes: rgb radiant intensity (W/sr); w: pmf of choosing it */
+  clpt_float angle_scale;  /* 4 bytes: 1 / max(1e-3, cos inner − cos outer); point: 0 */
+  clpt_float angle_offset; /* 4 bytes: −cos outer · angle_scale; point: 1 */
+  clpt_float threshold;    /* 4 bytes: alias-table keep probability */
+  clpt_uint alias;         /* 4 bytes: alias-table other entry */
+} PunctualLight;           /* total: 64 bytes */
+CLPT_CHECK_SIZE(PunctualLight, 64);
+CLPT_CHECK_OFFSET(PunctualLight, direction, 16);
+CLPT_CHECK_OFFSET(PunctualLight, intensity, 32);
+CLPT_CHECK_OFFSET(PunctualLight, angle_scale, 48);
+CLPT_CHECK_OFFSET(PunctualLight, alias, 60);
+
+/* The environment map on the device: env_width × env_height float4 texels, top row first (rgb:
+ * linear radiance; w: the sampling density per unit (u, v) area of that texel, piecewise constant),
+ * and one float array holding the marginal CDF over rows (env_height + 1 values) followed by one
+ * conditional CDF per row (env_width + 1 values each). */
+
 /* Pinhole (or orthographic) camera. Directions are unit vectors in world space. */
 typedef struct Camera {
   clpt_float4 position; /* 16 bytes */
@@ -246,8 +277,21 @@ typedef struct RenderParams {
   clpt_uint row_begin;         /* 4 bytes: first film row of this launch (launches are tiled) */
   clpt_uint flags;             /* 4 bytes: CLPT_RENDER_* */
   clpt_uint pad1;              /* 4 bytes */
-} RenderParams;                /* total: 176 bytes */
-CLPT_CHECK_SIZE(RenderParams, 176);
+  /* ---- Lights (issue #5): environment map, sun cone, punctual lights ---- */
+  clpt_float env_cos_rotation; /* 4 bytes: the map is turned by this angle about +Y (see light_env.cl) */
+  clpt_float env_sin_rotation; /* 4 bytes */
+  clpt_float env_strength;     /* 4 bytes: radiance multiplier of the map */
+  clpt_uint env_sampling;      /* 4 bytes: CLPT_ENV_SAMPLING_* */
+  clpt_uint env_width, env_height; /* 8 bytes: texels of the map (0 = no map: `background`) */
+  clpt_float sun_one_minus_cos;/* 4 bytes: 1 − cos(angular radius), 0 = a delta sun */
+  clpt_uint punctual_count;    /* 4 bytes: entries of the punctual light array */
+} RenderParams;                /* total: 208 bytes */
+CLPT_CHECK_SIZE(RenderParams, 208);
+CLPT_CHECK_OFFSET(RenderParams, env_cos_rotation, 176);
+CLPT_CHECK_OFFSET(RenderParams, env_sampling, 188);
+CLPT_CHECK_OFFSET(RenderParams, env_width, 192);
+CLPT_CHECK_OFFSET(RenderParams, sun_one_minus_cos, 200);
+CLPT_CHECK_OFFSET(RenderParams, punctual_count, 204);
 CLPT_CHECK_OFFSET(RenderParams, sun_direction, 80);
 CLPT_CHECK_OFFSET(RenderParams, background, 112);
 CLPT_CHECK_OFFSET(RenderParams, width, 128);

@@ -4,7 +4,7 @@
 //
 // Sections: kernel build (cold / cached), samples per second (Cornell box 512², DamagedHelmet
 // 512²), BVH build rate and device memory per triangle (DamagedHelmetGrid), Cornell box error
-// against the Mitsuba 3 reference. Scenes from ../shared are skipped when absent.
+// against the Mitsuba 3 reference, the sampler (Sobol vs independent relMSE at equal spp). Scenes from ../shared are skipped when absent.
 #include <unistd.h>
 
 #include <algorithm>
@@ -101,6 +101,81 @@ double samples_per_second(clpt_renderer r, uint32_t w, uint32_t h, double second
 }
 
 void section(const char* title) { std::printf("\n## %s\n\n", title); }
+
+// ---- Environment lighting: DamagedHelmet under the courtyard HDRI vs Cycles ----
+// Importance sampling of the map (luminance × sin θ, MIS with the BSDF) against uniform sphere
+// sampling (MIS too), at equal samples, 256², max depth 65 (Cycles' 64 bounces), the scene's sun on
+// (the reference's meta.json: directional lights as delta lights). relMSE over pixels and channels
+// of (t − r)² / (r² + 0.01) with the brightest 0.1 % of reference pixels (sub-pixel sun glints on
+// metal, references/README.md) masked.
+void env_section(clpt_context ctx, uint32_t dev, const std::string& shared) {
+  section("Environment map: DamagedHelmet under courtyard (strength 1) vs Cycles 2048 spp, 256x256");
+  const std::string scene = shared + "/scenes/DamagedHelmet/DamagedHelmet.cam.gltf";
+  const std::string ref_path = shared + "/references/DamagedHelmet/cycles_hdri-courtyard_2048spp.exr";
+  std::string map = shared + "/scenes/HDRI/courtyard.exr";
+  if (!exists(scene) || !exists(ref_path) || !exists(map)) {
+    std::printf("skipped: scene, reference or map not found under %s\n", shared.c_str());
+    return;
+  }
+  const clpt::Image ref = clpt::load_exr(ref_path);
+  const size_t pixels = size_t(ref.width) * ref.height;
+  std::vector<float> lum(pixels);
+  for (size_t i = 0; i < pixels; ++i)
+    lum[i] = 0.2126f * ref.rgba[4 * i] + 0.7152f * ref.rgba[4 * i + 1] + 0.0722f * ref.rgba[4 * i + 2];
+  std::vector<float> sorted = lum;
+  std::sort(sorted.begin(), sorted.end());
+  const float cut = sorted[size_t(0.999 * double(pixels - 1))];
+  clpt_scene s = load(ctx, scene);
+  for (int uniform = 0; uniform < 2; ++uniform) {
+    clpt_renderer r = renderer(ctx, s, int32_t(dev), ref.width, ref.height, 65, 1);
+    if (clpt_renderer_set_environment_map(r, map.c_str()) != CLPT_OK) {
+      // tinyexr reads no DWAB: fall back to the map's Radiance copy (8-bit mantissas).
+      std::printf("(%s)\n", clpt_renderer_last_error(r));
+      map = shared + "/scenes/HDRI/courtyard.hdr";
+      if (clpt_renderer_set_environment_map(r, map.c_str()) != CLPT_OK) {
+        std::printf("skipped: %s\n", clpt_renderer_last_error(r));
+        clpt_renderer_release(r);
+        break;
+      }
+      std::printf("(map: %s)\n\n", map.c_str());
+    }
+    if (uniform == 0)
+      std::printf("| sampling | spp | seconds | relMSE (brightest 0.1 %% masked) | mean ratio R, G, B (masked) |\n"
+                  "|---|---:|---:|---:|---|\n");
+    clpt_environment env;
+    clpt_environment_default(&env);
+    env.uniform_sampling = uniform;
+    clpt_renderer_set_environment(r, &env);
+    clpt_renderer_render(r, 1);  // warm-up: kernel build, first launch
+    clpt_renderer_reset(r);
+    std::vector<float> img(pixels * 4);
+    uint32_t total = 0;
+    double secs = 0.0;
+    for (uint32_t target = 4; target <= 64; target *= 4) {
+      auto t0 = Clock::now();
+      clpt_renderer_render(r, target - total);
+      secs += since(t0);
+      total = target;
+      clpt_renderer_read_linear(r, img.data(), img.size());
+      double e = 0.0, sum[3] = {0, 0, 0}, rsum[3] = {0, 0, 0};
+      size_t n = 0;
+      for (size_t i = 0; i < pixels; ++i) {
+        if (lum[i] > cut) continue;
+        for (int c = 0; c < 3; ++c) {
+          const double t = img[4 * i + c], rv = ref.rgba[4 * i + c];
+          e += (t - rv) * (t - rv) / (rv * rv + 1e-2);
+          sum[c] += t;
+          rsum[c] += rv;
+        }
+        ++n;
+      }
+      std::printf("| %s | %u | %.2f | %.3e | %.3f, %.3f, %.3f |\n", uniform ? "uniform sphere" : "importance (luminance x sin)",
+                  total, secs, e / (3.0 * double(n)), sum[0] / rsum[0], sum[1] / rsum[1], sum[2] / rsum[2]);
+    }
+    clpt_renderer_release(r);
+  }
+  clpt_scene_release(s);
+}
 
 // ---- Texture filtering: a checkerboard plane seen at grazing angles ----
 // An emissive checker (256² texels, 8-texel checks, 0 / 1 after sRGB decoding) on a 40 × 40 plane
@@ -312,6 +387,94 @@ int main(int argc, char** argv) {
       clpt_scene_release(s);
     }
   }
+  if (want("sampler")) {
+    // relMSE at equal spp, Owen-scrambled Sobol vs independent numbers, each against a converged
+    // reference; one renderer per sampler, the spp counts reached progressively. DamagedHelmet:
+    // the brightest 0.1 % of reference pixels (sub-pixel sun highlights, references/README.md)
+    // are masked out of the mean. Samples/s: the time of the whole 256-spp render.
+    section("Sampler: Owen-scrambled Sobol vs independent, relMSE at equal spp (256x256, max depth 65)");
+    struct Case {
+      const char* name;
+      std::string scene, ref;
+    };
+    const std::vector<Case> cases = {
+        {"Cornell box vs Mitsuba 16384 spp", "", o.shared + "/references/CornellBox/mitsuba_16384spp.exr"},
+        {"DamagedHelmet vs Cycles 2048 spp (brightest 0.1 % masked)", helmet,
+         o.shared + "/references/DamagedHelmet/cycles_2048spp.exr"}};
+    std::printf("| scene | spp | relMSE sobol | relMSE independent | independent / sobol |\n"
+                "|---|---:|---:|---:|---:|\n");
+    std::vector<std::string> rates;
+    for (const Case& c : cases) {
+      if (!exists(c.ref) || (!c.scene.empty() && !exists(c.scene))) {
+        std::printf("| %s | skipped: %s not found | | | |\n", c.name, c.ref.c_str());
+        continue;
+      }
+      clpt::Image ref = clpt::load_exr(c.ref);
+      const size_t n = size_t(ref.width) * ref.height;
+      std::vector<uint8_t> mask(n, 1);
+      if (!c.scene.empty()) {
+        std::vector<float> lum(n);
+        for (size_t i = 0; i < n; ++i)
+          lum[i] = 0.2126f * ref.rgba[4 * i] + 0.7152f * ref.rgba[4 * i + 1] + 0.0722f * ref.rgba[4 * i + 2];
+        std::vector<float> sorted = lum;
+        const size_t k = n - n / 1000;
+        std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+        for (size_t i = 0; i < n; ++i) mask[i] = lum[i] < sorted[k];
+      }
+      clpt_scene s = load(ctx, c.scene);
+      double err[2][4] = {}, secs[2] = {0, 0};
+      for (int independent = 0; independent < 2; ++independent) {
+        clpt_renderer_settings rs;
+        clpt_renderer_settings_default(&rs);
+        rs.width = ref.width;
+        rs.height = ref.height;
+        rs.max_depth = 65;
+        rs.seed = 1;
+        if (independent) rs.flags |= CLPT_RENDER_INDEPENDENT_SAMPLER;
+        clpt_renderer r = nullptr;
+        if (clpt_renderer_create(ctx, s, int32_t(dev), &rs, &r) != CLPT_OK) {
+          std::fprintf(stderr, "renderer failed: %s\n", clpt_context_last_error(ctx));
+          return 1;
+        }
+        clpt_renderer_render(r, 1);  // build and first launch outside the timing
+        clpt_renderer_reset(r);
+        std::vector<float> img(4 * n);
+        uint32_t total = 0;
+        int row = 0;
+        for (uint32_t target = 4; target <= 256; target *= 4, ++row) {
+          auto t0 = Clock::now();
+          clpt_renderer_render(r, target - total);
+          secs[independent] += since(t0);
+          total = target;
+          clpt_renderer_read_linear(r, img.data(), img.size());
+          double e = 0.0;
+          size_t terms = 0;
+          for (size_t i = 0; i < n; ++i) {
+            if (!mask[i]) continue;
+            for (int ch = 0; ch < 3; ++ch) {
+              const double d = double(img[4 * i + ch]) - ref.rgba[4 * i + ch];
+              e += d * d / (double(ref.rgba[4 * i + ch]) * ref.rgba[4 * i + ch] + 1e-2);
+              ++terms;
+            }
+          }
+          err[independent][row] = e / double(terms);
+        }
+        clpt_renderer_release(r);
+      }
+      for (int row = 0; row < 4; ++row)
+        std::printf("| %s | %u | %.3e | %.3e | %.2f |\n", c.name, 4u << (2 * row), err[0][row], err[1][row],
+                    err[1][row] / err[0][row]);
+      char line[256];
+      std::snprintf(line, sizeof line, "| %s | %.3f | %.3f | %.3f |", c.name, 256.0 * n / secs[0] / 1e6,
+                    256.0 * n / secs[1] / 1e6, secs[0] / secs[1]);
+      rates.push_back(line);
+      clpt_scene_release(s);
+    }
+    std::printf("\n| scene | Msamples/s sobol | Msamples/s independent | time sobol / independent |\n"
+                "|---|---:|---:|---:|\n");
+    for (const std::string& l : rates) std::printf("%s\n", l.c_str());
+  }
+
   if (want("textures")) {
     section("Texture filtering: checkerboard plane at grazing angles, 64x64, emission only");
     // The reference integrates the pixel box over the unfiltered (bilinear, level 0) texture with
@@ -370,6 +533,8 @@ int main(int argc, char** argv) {
       std::printf("| %s | all features | %.3f | 1.00 |\n", name, rate[1] / 1e6);
     }
   }
+
+  if (want("env")) env_section(ctx, dev, o.shared);
 
   clpt_context_release(ctx);
   return 0;

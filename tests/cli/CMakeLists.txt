@@ -37,6 +37,26 @@ clpt_cli_test(no_device EXIT 1 REGEX "no OpenCL device matches .no-such-device"
               ARGS render --device no-such-device -o ${CLI_OUT}/x.png)
 clpt_cli_test(unknown_command EXIT 1 REGEX "unknown command" ARGS frobnicate)
 
+# Film outputs and stopping controls (issue 5): tonemaps, transparent PNG/EXR, AOVs, --time,
+# --target-error.
+clpt_cli_test(render_help_tonemaps EXIT 0 REGEX "agx .Troy" ARGS render --help)
+clpt_cli_test(tonemap_agx_premultiplied EXIT 0 WRITES ${CLI_OUT}/agx.png
+              ARGS render -o ${CLI_OUT}/agx.png --spp 2 --width 16 --height 16 --tonemap agx
+                   --exposure 1 --transparent --alpha premultiplied --quiet ${DEV})
+clpt_cli_test(aov_exr EXIT 0 WRITES ${CLI_OUT}/aov.exr
+              ARGS render -o ${CLI_OUT}/aov.exr --spp 2 --width 16 --height 16 --transparent
+                   --aov albedo,normal,depth --quiet ${DEV})
+clpt_cli_test(aov_png EXIT 0 WRITES ${CLI_OUT}/aov.normal.png
+              ARGS render -o ${CLI_OUT}/aov.png --spp 2 --width 16 --height 16 --aov normal --quiet ${DEV})
+clpt_cli_test(bad_aov EXIT 1 REGEX "unknown AOV 'colour'" ARGS render --aov albedo,colour)
+clpt_cli_test(bad_alpha EXIT 1 REGEX "--alpha needs" ARGS render --alpha sideways)
+clpt_cli_test(time_limit EXIT 0 WRITES ${CLI_OUT}/time.png REGEX "rendered [0-9]+ spp"
+              ARGS render -o ${CLI_OUT}/time.png --time 1 --width 16 --height 16 ${DEV})
+clpt_cli_test(target_error EXIT 0 WRITES ${CLI_OUT}/target.png
+              REGEX "estimated relMSE [0-9.e+-]+ at [0-9]+ spp .target 5.000e-02, reached"
+              ARGS render -o ${CLI_OUT}/target.png --target-error 0.05 --width 16 --height 16 --quiet ${DEV})
+clpt_cli_test(bad_time EXIT 1 REGEX "--time needs a positive number" ARGS render --time -3)
+
 # Ctrl-C keeps the work done: SIGINT mid-render writes the image so far and exits 130.
 add_test(NAME cli.sigint_keeps_work
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint.sh ${CLPT_BIN} ${CLI_OUT}/sigint.png

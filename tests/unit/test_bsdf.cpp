@@ -1,12 +1,21 @@
 // Statistical tests of the glTF BSDF on the device (kernels/bsdf_gltf.cl via tests/bsdf_test.cl):
 //  - chi-square test of sampled directions against the pdf that eval reports (pbrt-v4 style:
 //    θ×φ bins, expected counts by integrating the pdf over each bin, low bins pooled, Šidák-
-//    corrected significance over all cases);
+//    corrected significance over all cases), with and without energy compensation;
 //  - the sample weight is f·cos/pdf: its mean equals the quadrature of f·cos over the hemisphere;
-//  - reciprocity and energy: f·cos integrates to ≤ 1 (no energy gain).
+//  - energy: f·cos integrates to ≤ 1 (no energy gain);
+//  - multiple-scattering compensation (CLPT_RENDER_ENERGY_COMPENSATION): white furnace of a white
+//    metal and a white dielectric at roughness 0…1 and several view angles (albedo 1 within 1 %
+//    on; off, the single-scattering albedo of the tables), the generated albedo tables against an
+//    independent Monte Carlo estimate, reciprocity where the model has it, and a rendered furnace
+//    (white spheres under a uniform environment) through the C API.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <sstream>
 
+#include "gltf_builder.h"
 #include "test_util.h"
 #include "shared/layout.h"
 
@@ -16,16 +25,28 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kThetaBins = 40, kPhiBins = 80, kSub = 6;
 constexpr size_t kSamples = 1000000;
 
+constexpr uint32_t kOn = CLPT_RENDER_ENERGY_COMPENSATION;
+
 struct Case {
   float base, metallic, roughness, theta_o_deg;
+  uint32_t flags;  // render flags: 0 = the specification's single-scattering BRDF
 };
 
+// The spec BRDF (compensation off): the cases the sampler was first tested with.
 const Case kCases[] = {
     {0.8f, 0.0f, 1.0f, 10.0f}, {0.8f, 0.0f, 1.0f, 70.0f}, {0.5f, 0.0f, 0.5f, 30.0f},
     {0.5f, 0.0f, 0.5f, 80.0f}, {0.9f, 1.0f, 0.3f, 20.0f}, {0.9f, 1.0f, 0.3f, 75.0f},
     {0.6f, 0.5f, 0.2f, 45.0f}, {0.2f, 0.0f, 0.25f, 60.0f},
 };
 constexpr int kCaseCount = sizeof(kCases) / sizeof(kCases[0]);
+
+// With compensation: white metal and dielectric where compensation matters most (rough, grazing),
+// a mixed material and a low roughness.
+const Case kCompensatedCases[] = {
+    {1.0f, 1.0f, 1.0f, 10.0f, kOn},  {1.0f, 1.0f, 0.6f, 75.0f, kOn}, {1.0f, 0.0f, 1.0f, 70.0f, kOn},
+    {0.5f, 0.0f, 0.5f, 30.0f, kOn},  {0.6f, 0.5f, 0.2f, 45.0f, kOn}, {0.8f, 0.0f, 0.25f, 80.0f, kOn},
+};
+constexpr int kCompensatedCount = sizeof(kCompensatedCases) / sizeof(kCompensatedCases[0]);
 
 // Regularized upper incomplete gamma Q(a, x) (Numerical Recipes' series / continued fraction).
 double gamma_q(double a, double x) {
@@ -75,56 +96,127 @@ class BsdfTest : public ::testing::Test {
     if (!queue_) GTEST_SKIP() << "no OpenCL device '" << clpt_test::device_spec() << "'";
   }
 
-  static Material material(const Case& c) {
+  static Material material(float base, float metallic, float roughness) {
     Material m{};
-    m.base_color = clpt_float4{c.base, c.base, c.base, 1.0f};
-    m.metallic = c.metallic;
-    m.roughness = c.roughness;
+    m.base_color = clpt_float4{base, base, base, 1.0f};
+    m.metallic = metallic;
+    m.roughness = roughness;
     return m;
   }
-  static clpt_float4 wo_of(const Case& c) {
-    double t = c.theta_o_deg * kPi / 180.0;
-    return clpt_float4{float(std::sin(t)), 0.0f, float(std::cos(t)), 0.0f};
+  static Material material(const Case& c) { return material(c.base, c.metallic, c.roughness); }
+  static clpt_float4 direction(double theta_deg, double phi_deg = 0.0) {
+    double t = theta_deg * kPi / 180.0, p = phi_deg * kPi / 180.0;
+    return clpt_float4{float(std::sin(t) * std::cos(p)), float(std::sin(t) * std::sin(p)),
+                       float(std::cos(t)), 0.0f};
+  }
+  static clpt_float4 wo_of(const Case& c) { return direction(c.theta_o_deg); }
+
+  static cl_kernel kernel(const char* name) {
+    cl_int err;
+    cl_kernel k = clCreateKernel(program_, name, &err);
+    EXPECT_EQ(err, CL_SUCCESS) << name;
+    return k;
+  }
+  static void run(cl_kernel k, size_t n) {
+    ASSERT_EQ(clEnqueueNDRangeKernel(queue_->queue(), k, 1, nullptr, &n, nullptr, 0, nullptr, nullptr), CL_SUCCESS);
+  }
+  template <typename T>
+  static clpt::DeviceBuffer input(const std::vector<T>& v, const char* what) {
+    return clpt::DeviceBuffer(queue_->context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, v.size() * sizeof(T),
+                              const_cast<T*>(v.data()), what);
+  }
+  template <typename T>
+  static std::vector<T> output(const clpt::DeviceBuffer& b, size_t n) {
+    std::vector<T> out(n);
+    clEnqueueReadBuffer(queue_->queue(), b.get(), CL_TRUE, 0, n * sizeof(T), out.data(), 0, nullptr, nullptr);
+    return out;
   }
 
   // Samples: wi.xyz + pdf (0 = no sample), and weights.
   static void sample(const Case& c, uint32_t seed, std::vector<clpt_float4>* wi_pdf,
                      std::vector<clpt_float4>* weight) {
-    cl_int err;
-    cl_kernel k = clCreateKernel(program_, "bsdf_sample_test", &err);
-    ASSERT_EQ(err, CL_SUCCESS);
-    Material m = material(c);
-    clpt::DeviceBuffer mb(queue_->context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(m), &m, "material");
+    cl_kernel k = kernel("bsdf_sample_test");
+    clpt::DeviceBuffer mb = input(std::vector<Material>{material(c)}, "material");
     clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, kSamples * 16, nullptr, "samples");
     clpt::DeviceBuffer wb(queue_->context(), CL_MEM_WRITE_ONLY, kSamples * 16, nullptr, "weights");
     clpt_float4 wo = wo_of(c);
-    clpt::set_kernel_args(k, "bsdf_sample_test", mb.get(), wo, seed, ob.get(), wb.get());
-    size_t n = kSamples;
-    ASSERT_EQ(clEnqueueNDRangeKernel(queue_->queue(), k, 1, nullptr, &n, nullptr, 0, nullptr, nullptr), CL_SUCCESS);
-    wi_pdf->resize(kSamples);
-    weight->resize(kSamples);
-    clEnqueueReadBuffer(queue_->queue(), ob.get(), CL_TRUE, 0, kSamples * 16, wi_pdf->data(), 0, nullptr, nullptr);
-    clEnqueueReadBuffer(queue_->queue(), wb.get(), CL_TRUE, 0, kSamples * 16, weight->data(), 0, nullptr, nullptr);
+    clpt::set_kernel_args(k, "bsdf_sample_test", mb.get(), wo, c.flags, seed, ob.get(), wb.get());
+    run(k, kSamples);
+    *wi_pdf = output<clpt_float4>(ob, kSamples);
+    *weight = output<clpt_float4>(wb, kSamples);
     clReleaseKernel(k);
   }
 
   // f·cos (xyz) and pdf (w) at the given directions.
   static std::vector<clpt_float4> eval(const Case& c, const std::vector<clpt_float4>& dirs) {
-    cl_int err;
-    cl_kernel k = clCreateKernel(program_, "bsdf_eval_test", &err);
-    EXPECT_EQ(err, CL_SUCCESS);
-    Material m = material(c);
-    clpt::DeviceBuffer mb(queue_->context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(m), &m, "material");
-    clpt::DeviceBuffer db(queue_->context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, dirs.size() * 16,
-                          const_cast<clpt_float4*>(dirs.data()), "directions");
+    cl_kernel k = kernel("bsdf_eval_test");
+    clpt::DeviceBuffer mb = input(std::vector<Material>{material(c)}, "material");
+    clpt::DeviceBuffer db = input(dirs, "directions");
     clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, dirs.size() * 16, nullptr, "values");
     clpt_float4 wo = wo_of(c);
-    clpt::set_kernel_args(k, "bsdf_eval_test", mb.get(), wo, db.get(), ob.get());
-    size_t n = dirs.size();
-    EXPECT_EQ(clEnqueueNDRangeKernel(queue_->queue(), k, 1, nullptr, &n, nullptr, 0, nullptr, nullptr), CL_SUCCESS);
-    std::vector<clpt_float4> out(dirs.size());
-    clEnqueueReadBuffer(queue_->queue(), ob.get(), CL_TRUE, 0, out.size() * 16, out.data(), 0, nullptr, nullptr);
+    clpt::set_kernel_args(k, "bsdf_eval_test", mb.get(), wo, c.flags, db.get(), ob.get());
+    run(k, dirs.size());
+    std::vector<clpt_float4> out = output<clpt_float4>(ob, dirs.size());
     clReleaseKernel(k);
+    return out;
+  }
+
+  // f·cos and pdf for each (material[i], wo = pair[2i] with flags in w, wi = pair[2i + 1]).
+  static std::vector<clpt_float4> eval_pairs(const std::vector<Material>& mats, const std::vector<clpt_float4>& pairs) {
+    cl_kernel k = kernel("bsdf_eval_pairs_test");
+    clpt::DeviceBuffer mb = input(mats, "materials");
+    clpt::DeviceBuffer pb = input(pairs, "pairs");
+    clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, mats.size() * 16, nullptr, "values");
+    clpt::set_kernel_args(k, "bsdf_eval_pairs_test", mb.get(), pb.get(), ob.get());
+    run(k, mats.size());
+    std::vector<clpt_float4> out = output<clpt_float4>(ob, mats.size());
+    clReleaseKernel(k);
+    return out;
+  }
+
+  // The kernel's table lookups (E1, Es, EsAvg) at (cos θ, roughness) pairs.
+  static std::vector<clpt_float4> tables(const std::vector<clpt_float4>& queries) {
+    cl_kernel k = kernel("ms_table_test");
+    clpt::DeviceBuffer qb = input(queries, "queries");
+    clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, queries.size() * 16, nullptr, "lookups");
+    clpt::set_kernel_args(k, "ms_table_test", qb.get(), ob.get());
+    run(k, queries.size());
+    std::vector<clpt_float4> out = output<clpt_float4>(ob, queries.size());
+    clReleaseKernel(k);
+    return out;
+  }
+
+  // White furnace: the mean sample weight (red and blue channel) and its standard error, per
+  // (material, wo with flags in w), from per_case independent scrambles of count Sobol points.
+  struct Albedo {
+    double mean, mean_blue, stderr_mc;
+  };
+  static std::vector<Albedo> furnace(const std::vector<Material>& mats, const std::vector<clpt_float4>& wo,
+                                     uint32_t per_case, uint32_t count, uint32_t seed) {
+    cl_kernel k = kernel("bsdf_furnace_test");
+    clpt::DeviceBuffer mb = input(mats, "materials");
+    clpt::DeviceBuffer wb = input(wo, "views");
+    const size_t n = mats.size() * per_case;
+    clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, n * 16, nullptr, "sums");
+    clpt::set_kernel_args(k, "bsdf_furnace_test", mb.get(), wb.get(), per_case, count, seed, ob.get());
+    run(k, n);
+    std::vector<clpt_float4> sums = output<clpt_float4>(ob, n);
+    clReleaseKernel(k);
+    // Each work-item's mean is an independent estimate: their spread gives the standard error.
+    std::vector<Albedo> out;
+    for (size_t c = 0; c < mats.size(); ++c) {
+      double s = 0.0, s2 = 0.0, sz = 0.0;
+      for (uint32_t g = 0; g < per_case; ++g) {
+        const clpt_float4& v = sums[c * per_case + g];
+        const double m = v.x / v.z;
+        s += m;
+        s2 += m * m;
+        sz += v.y / v.z;
+      }
+      const double mean = s / per_case;
+      const double var = std::max(0.0, s2 / per_case - mean * mean) * per_case / (per_case - 1.0);
+      out.push_back({mean, sz / per_case, std::sqrt(var / per_case)});
+    }
     return out;
   }
 
@@ -142,6 +234,54 @@ class BsdfTest : public ::testing::Test {
     return d;
   }
 
+  // Chi-square test of each case's sampled directions against its pdf (Šidák over the cases).
+  static void chi_square(const Case* cases, int count, uint32_t seed) {
+    const double alpha = 1.0 - std::pow(1.0 - 0.01, 1.0 / count);
+    std::vector<double> dw;
+    std::vector<clpt_float4> dirs = grid(&dw);
+    for (int ci = 0; ci < count; ++ci) {
+      const Case& c = cases[ci];
+      std::vector<clpt_float4> wi_pdf, weight;
+      sample(c, seed + ci, &wi_pdf, &weight);
+      std::vector<double> observed(kThetaBins * kPhiBins, 0.0), expected(kThetaBins * kPhiBins, 0.0);
+      for (const clpt_float4& s : wi_pdf) {
+        if (!(s.w > 0.0f)) continue;
+        double t = std::acos(std::min(1.0, std::max(-1.0, double(s.z))));
+        double p = std::atan2(double(s.y), double(s.x));
+        if (p < 0) p += 2.0 * kPi;
+        int ti = std::min(kThetaBins - 1, int(t / (0.5 * kPi) * kThetaBins));
+        int pj = std::min(kPhiBins - 1, int(p / (2.0 * kPi) * kPhiBins));
+        observed[ti * kPhiBins + pj] += 1.0;
+      }
+      std::vector<clpt_float4> values = eval(c, dirs);
+      for (int i = 0; i < kThetaBins * kSub; ++i)
+        for (int j = 0; j < kPhiBins * kSub; ++j) {
+          size_t g = size_t(i) * kPhiBins * kSub + j;
+          expected[(i / kSub) * kPhiBins + j / kSub] += values[g].w * dw[g] * kSamples;
+        }
+      // Pool bins with expected < 5 into one.
+      double chi2 = 0.0, pool_o = 0.0, pool_e = 0.0;
+      int dof = -1;
+      for (size_t b = 0; b < observed.size(); ++b) {
+        if (expected[b] < 5.0) {
+          pool_o += observed[b];
+          pool_e += expected[b];
+          continue;
+        }
+        chi2 += (observed[b] - expected[b]) * (observed[b] - expected[b]) / expected[b];
+        ++dof;
+      }
+      if (pool_e >= 5.0) {
+        chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
+        ++dof;
+      }
+      double p_value = gamma_q(0.5 * dof, 0.5 * chi2);
+      EXPECT_GT(p_value, alpha) << "case " << ci << " (base " << c.base << ", metallic " << c.metallic
+                                << ", roughness " << c.roughness << ", θo " << c.theta_o_deg << "°, flags "
+                                << c.flags << "): chi² " << chi2 << " with " << dof << " dof";
+    }
+  }
+
   static clpt::DeviceQueue* queue_;
   static cl_program program_;
 };
@@ -149,80 +289,367 @@ class BsdfTest : public ::testing::Test {
 clpt::DeviceQueue* BsdfTest::queue_ = nullptr;
 cl_program BsdfTest::program_ = nullptr;
 
-TEST_F(BsdfTest, ChiSquareSamplingMatchesPdf) {
-  const double alpha = 1.0 - std::pow(1.0 - 0.01, 1.0 / kCaseCount);  // Šidák over the cases
-  std::vector<double> dw;
-  std::vector<clpt_float4> dirs = grid(&dw);
-  for (int ci = 0; ci < kCaseCount; ++ci) {
-    const Case& c = kCases[ci];
-    std::vector<clpt_float4> wi_pdf, weight;
-    sample(c, 1234u + ci, &wi_pdf, &weight);
-    std::vector<double> observed(kThetaBins * kPhiBins, 0.0), expected(kThetaBins * kPhiBins, 0.0);
-    for (const clpt_float4& s : wi_pdf) {
-      if (!(s.w > 0.0f)) continue;
-      double t = std::acos(std::min(1.0, std::max(-1.0, double(s.z))));
-      double p = std::atan2(double(s.y), double(s.x));
-      if (p < 0) p += 2.0 * kPi;
-      int ti = std::min(kThetaBins - 1, int(t / (0.5 * kPi) * kThetaBins));
-      int pj = std::min(kPhiBins - 1, int(p / (2.0 * kPi) * kPhiBins));
-      observed[ti * kPhiBins + pj] += 1.0;
-    }
-    std::vector<clpt_float4> values = eval(c, dirs);
-    for (int i = 0; i < kThetaBins * kSub; ++i)
-      for (int j = 0; j < kPhiBins * kSub; ++j) {
-        size_t g = size_t(i) * kPhiBins * kSub + j;
-        expected[(i / kSub) * kPhiBins + j / kSub] += values[g].w * dw[g] * kSamples;
-      }
-    // Pool bins with expected < 5 into one.
-    double chi2 = 0.0, pool_o = 0.0, pool_e = 0.0;
-    int dof = -1;
-    for (size_t b = 0; b < observed.size(); ++b) {
-      if (expected[b] < 5.0) {
-        pool_o += observed[b];
-        pool_e += expected[b];
-        continue;
-      }
-      chi2 += (observed[b] - expected[b]) * (observed[b] - expected[b]) / expected[b];
-      ++dof;
-    }
-    if (pool_e >= 5.0) {
-      chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
-      ++dof;
-    }
-    double p_value = gamma_q(0.5 * dof, 0.5 * chi2);
-    EXPECT_GT(p_value, alpha) << "case " << ci << " (base " << c.base << ", metallic " << c.metallic
-                              << ", roughness " << c.roughness << ", θo " << c.theta_o_deg << "°): chi² "
-                              << chi2 << " with " << dof << " dof";
-  }
+TEST_F(BsdfTest, ChiSquareSamplingMatchesPdf) { chi_square(kCases, kCaseCount, 1234u); }
+
+// The mixture's lobe probabilities change with compensation (the tables' albedos); the pdf that
+// eval reports must still be the sampler's.
+TEST_F(BsdfTest, ChiSquareSamplingMatchesPdfWithCompensation) {
+  chi_square(kCompensatedCases, kCompensatedCount, 4321u);
 }
 
 TEST_F(BsdfTest, WeightIsFCosOverPdfAndConservesEnergy) {
   std::vector<double> dw;
   std::vector<clpt_float4> dirs = grid(&dw);
-  for (int ci = 0; ci < kCaseCount; ++ci) {
-    const Case& c = kCases[ci];
-    std::vector<clpt_float4> wi_pdf, weight;
-    sample(c, 777u + ci, &wi_pdf, &weight);
-    double mean = 0.0, mean2 = 0.0;
-    for (const clpt_float4& w : weight) {
-      mean += w.x;
-      mean2 += double(w.x) * w.x;
+  for (uint32_t flags : {0u, kOn}) {
+    for (int ci = 0; ci < kCaseCount; ++ci) {
+      Case c = kCases[ci];
+      c.flags = flags;
+      std::vector<clpt_float4> wi_pdf, weight;
+      sample(c, 777u + ci, &wi_pdf, &weight);
+      double mean = 0.0, mean2 = 0.0;
+      for (const clpt_float4& w : weight) {
+        mean += w.x;
+        mean2 += double(w.x) * w.x;
+      }
+      mean /= kSamples;
+      double stderr_mc = std::sqrt(std::max(0.0, mean2 / kSamples - mean * mean) / kSamples);
+      std::vector<clpt_float4> values = eval(c, dirs);
+      double albedo = 0.0;
+      for (size_t g = 0; g < dirs.size(); ++g) albedo += values[g].x * dw[g];
+      // The quadrature has its own error on peaked lobes; allow 0.5 % of it besides 5 σ of MC noise.
+      EXPECT_NEAR(mean, albedo, 5.0 * stderr_mc + 5e-3 * albedo) << "case " << ci << " flags " << flags;
+      EXPECT_LE(albedo, 1.0 + 1e-3) << "case " << ci << " flags " << flags << " reflects more than it receives";
+      // Each sample's weight equals f·cos / pdf evaluated for its direction (same code path).
+      std::vector<clpt_float4> some(wi_pdf.begin(), wi_pdf.begin() + 4096);
+      std::vector<clpt_float4> check = eval(c, some);
+      for (size_t i = 0; i < some.size(); ++i) {
+        if (!(some[i].w > 0.0f)) continue;
+        ASSERT_NEAR(check[i].w, some[i].w, 1e-3f * some[i].w) << "pdf of sample " << i;
+        ASSERT_NEAR(check[i].x / check[i].w, weight[i].x, 1e-3f * (1.0f + weight[i].x)) << "weight of sample " << i;
+      }
     }
-    mean /= kSamples;
-    double stderr_mc = std::sqrt(std::max(0.0, mean2 / kSamples - mean * mean) / kSamples);
-    std::vector<clpt_float4> values = eval(c, dirs);
-    double albedo = 0.0;
-    for (size_t g = 0; g < dirs.size(); ++g) albedo += values[g].x * dw[g];
-    // The quadrature has its own error on peaked lobes; allow 0.5 % of it besides 5 σ of MC noise.
-    EXPECT_NEAR(mean, albedo, 5.0 * stderr_mc + 5e-3 * albedo) << "case " << ci;
-    EXPECT_LE(albedo, 1.0 + 1e-3) << "case " << ci << " reflects more than it receives";
-    // Each sample's weight equals f·cos / pdf evaluated for its direction (same code path).
-    std::vector<clpt_float4> some(wi_pdf.begin(), wi_pdf.begin() + 4096);
-    std::vector<clpt_float4> check = eval(c, some);
-    for (size_t i = 0; i < some.size(); ++i) {
-      if (!(some[i].w > 0.0f)) continue;
-      ASSERT_NEAR(check[i].w, some[i].w, 1e-3f * some[i].w) << "pdf of sample " << i;
-      ASSERT_NEAR(check[i].x / check[i].w, weight[i].x, 1e-3f * (1.0f + weight[i].x)) << "weight of sample " << i;
+  }
+}
+
+// ---- Multiple-scattering compensation ----
+
+// Host references in double precision, written independently of the kernel and the generator:
+// Smith Λ form of the height-correlated G2, and microfacet-normal (not visible-normal) sampling.
+double smith_lambda(double mu, double alpha) {
+  const double tan2 = std::max(0.0, 1.0 - mu * mu) / (mu * mu);
+  return 0.5 * (std::sqrt(1.0 + alpha * alpha * tan2) - 1.0);
+}
+
+// Directional albedo of the GGX lobe with Schlick F0 (f0 = 1: F = 1) by sampling the normal
+// distribution D(m)·cos θm (Walter et al. 2007): weight F·G2·(v·m) / (μo·cos θm).
+struct McAlbedo {
+  double mean, stderr_mc;
+};
+McAlbedo mc_albedo(double mu, double roughness, double f0, int samples, uint64_t seed) {
+  const double alpha = std::max(roughness * roughness, 1e-3);
+  const double vx = std::sqrt(1.0 - mu * mu), vz = mu;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double s = 0.0, s2 = 0.0;
+  for (int i = 0; i < samples; ++i) {
+    const double xi = u(rng), phi = 2.0 * kPi * u(rng);
+    const double tan2 = alpha * alpha * xi / (1.0 - xi);
+    const double cm = 1.0 / std::sqrt(1.0 + tan2), sm = std::sqrt(std::max(0.0, 1.0 - cm * cm));
+    const double mx = sm * std::cos(phi), mz = cm;
+    const double v_dot_m = vx * mx + vz * mz;
+    double w = 0.0;
+    if (v_dot_m > 0.0) {
+      const double lz = 2.0 * v_dot_m * mz - vz;
+      if (lz > 0.0) {
+        const double g2 = 1.0 / (1.0 + smith_lambda(mu, alpha) + smith_lambda(lz, alpha));
+        const double f = f0 + (1.0 - f0) * std::pow(1.0 - v_dot_m, 5.0);
+        w = f * g2 * v_dot_m / (mu * cm);
+      }
+    }
+    s += w;
+    s2 += w * w;
+  }
+  const double mean = s / samples;
+  return {mean, std::sqrt(std::max(0.0, s2 / samples - mean * mean) / samples)};
+}
+
+// The generated tables at some of their nodes (x = sqrt(μ) = i/31, r = j/31) against the estimate
+// above: E1 (F = 1) and the compensated F0 = 0.04 layer Es = Ess·(1 + 0.04 (1/E1 − 1)). EsAvg is
+// checked as what the kernel needs it to be: the cosine-weighted average of the interpolated Es.
+TEST_F(BsdfTest, GeneratedTablesMatchIndependentMonteCarlo) {
+  const int nodes[][2] = {{31, 31}, {20, 31}, {12, 31}, {31, 20}, {15, 20}, {31, 10}, {25, 6}, {12, 12}, {31, 0}};
+  std::vector<clpt_float4> q;
+  for (const auto& n : nodes) {
+    const double x = n[0] / 31.0;
+    q.push_back(clpt_float4{float(x * x), float(n[1] / 31.0), 0.0f, 0.0f});
+  }
+  std::vector<clpt_float4> t = tables(q);
+  uint64_t seed = 1;
+  for (size_t k = 0; k < q.size(); ++k) {
+    const McAlbedo e1 = mc_albedo(q[k].x, q[k].y, 1.0, 400000, seed++);
+    const McAlbedo ess = mc_albedo(q[k].x, q[k].y, 0.04, 400000, seed++);
+    const double es = ess.mean * (1.0 + 0.04 * (1.0 / e1.mean - 1.0));
+    // 5 σ of the estimate, and 3e-4 for the generator's quadrature (< 6e-5) and float rounding.
+    EXPECT_NEAR(t[k].x, e1.mean, 5.0 * e1.stderr_mc + 3e-4) << "E1 at cos θ " << q[k].x << ", roughness " << q[k].y;
+    EXPECT_NEAR(t[k].y, es, 5.0 * ess.stderr_mc + 3e-4) << "Es at cos θ " << q[k].x << ", roughness " << q[k].y;
+  }
+  // EsAvg = 2 ∫ Es(μ) μ dμ of the lookup itself, by a fine midpoint rule in x = sqrt(μ).
+  for (float r : {0.0f, 0.3f, 0.55f, 1.0f}) {
+    const int n = 4096;
+    std::vector<clpt_float4> qq;
+    for (int i = 0; i < n; ++i) {
+      const double x = (i + 0.5) / n;
+      qq.push_back(clpt_float4{float(x * x), r, 0.0f, 0.0f});
+    }
+    std::vector<clpt_float4> v = tables(qq);
+    double avg = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double x = (i + 0.5) / n;
+      avg += 4.0 * v[i].y * x * x * x / n;
+    }
+    EXPECT_NEAR(v[0].z, avg, 2e-5) << "EsAvg at roughness " << r;
+  }
+}
+
+// The host's quadrature of the specification's diffuse term for a white dielectric:
+// (1/π) ∫ (1 − F_d(V·H)) cos θi dωi.
+double diffuse_off_albedo(double theta_o_deg) {
+  const clpt_float4 v4 = clpt_float4{float(std::sin(theta_o_deg * kPi / 180)), 0.0f,
+                                     float(std::cos(theta_o_deg * kPi / 180)), 0.0f};
+  const double vx = v4.x, vz = v4.z;
+  const int nt = 128, np = 256;
+  double sum = 0.0;
+  for (int i = 0; i < nt; ++i) {
+    const double t = (i + 0.5) * 0.5 * kPi / nt;
+    for (int j = 0; j < np; ++j) {
+      const double p = (j + 0.5) * 2.0 * kPi / np;
+      const double lx = std::sin(t) * std::cos(p), ly = std::sin(t) * std::sin(p), lz = std::cos(t);
+      const double hx = vx + lx, hy = ly, hz = vz + lz, hl = std::sqrt(hx * hx + hy * hy + hz * hz);
+      const double v_dot_h = (vx * hx + vz * hz) / hl;
+      const double f = 0.04 + 0.96 * std::pow(std::max(0.0, 1.0 - v_dot_h), 5.0);
+      sum += (1.0 - f) / kPi * lz * std::sin(t) * (0.5 * kPi / nt) * (2.0 * kPi / np);
+    }
+  }
+  return sum;
+}
+
+// White furnace: a white metal (base 1, metallic 1) and a white dielectric (base 1, metallic 0) at
+// roughness 0, 0.1, …, 1 and view angles 0…85°, 2^17 samples each (512 Owen-scrambled Sobol nets
+// of 256 points; standard error ≤ 1e-3 from the spread of the nets' means).
+// With compensation the albedo ∫ f cos dωi is 1 within 1 % (measured: within 0.2 %, the tables'
+// interpolation error). Without it, the metal reflects the single-scattering albedo E1(μo) of the
+// tables and the dielectric the tables' single-scattering specular albedo Es/(1 + 0.04 (1/E1 − 1))
+// plus the diffuse term's quadrature — within 5 σ + 3e-3 (interpolation between table nodes:
+// ≤ 1.6e-3 up to 85°).
+TEST_F(BsdfTest, WhiteFurnaceWithAndWithoutCompensation) {
+  const float thetas[] = {0.0f, 30.0f, 60.0f, 75.0f, 85.0f};
+  std::vector<Material> mats;
+  std::vector<clpt_float4> views, queries;
+  struct Key {
+    float metallic, roughness, theta;
+    uint32_t flags;
+  };
+  std::vector<Key> keys;
+  for (float metallic : {1.0f, 0.0f})
+    for (int ri = 0; ri <= 10; ++ri)
+      for (float th : thetas)
+        for (uint32_t flags : {kOn, 0u}) {
+          const float r = ri / 10.0f;
+          mats.push_back(material(1.0f, metallic, r));
+          clpt_float4 v = direction(th);
+          v.w = float(flags);
+          views.push_back(v);
+          queries.push_back(clpt_float4{float(std::cos(th * kPi / 180.0)), r, 0.0f, 0.0f});
+          keys.push_back({metallic, r, th, flags});
+        }
+  std::vector<Albedo> a = furnace(mats, views, 512, 256, 99u);
+  std::vector<clpt_float4> t = tables(queries);
+  std::vector<double> diffuse(sizeof(thetas) / sizeof(thetas[0]));
+  for (size_t i = 0; i < diffuse.size(); ++i) diffuse[i] = diffuse_off_albedo(thetas[i]);
+
+  double worst_on = 0.0, worst_off = 0.0, worst_noise = 0.0;
+  std::printf("white furnace albedo (mean over %u samples; on / off)\n", 512u * 256u);
+  std::printf("material    rough | θo=0°           30°             60°             75°             85°\n");
+  for (size_t k = 0; k < keys.size(); k += 2 * diffuse.size()) {
+    std::printf("%-10s  %5.2f |", keys[k].metallic > 0.5f ? "metal" : "dielectric", keys[k].roughness);
+    for (size_t i = 0; i < diffuse.size(); ++i) std::printf(" %.4f/%.4f", a[k + 2 * i].mean, a[k + 2 * i + 1].mean);
+    std::printf("\n");
+  }
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const Key& key = keys[k];
+    const size_t ti = std::find(std::begin(thetas), std::end(thetas), key.theta) - std::begin(thetas);
+    std::ostringstream what;
+    what << (key.metallic > 0.5f ? "white metal" : "white dielectric") << ", roughness " << key.roughness << ", θo "
+         << key.theta << "°, compensation " << (key.flags ? "on" : "off") << ": albedo " << a[k].mean << " ± "
+         << a[k].stderr_mc;
+    worst_noise = std::max(worst_noise, a[k].stderr_mc);
+    EXPECT_NEAR(a[k].mean_blue, a[k].mean, 1e-6 + 1e-6 * a[k].mean) << what.str() << ": grey in, colour out";
+    if (key.flags) {
+      EXPECT_NEAR(a[k].mean, 1.0, 0.01) << what.str();
+      worst_on = std::max(worst_on, std::fabs(a[k].mean - 1.0));
+    } else {
+      const double e1 = t[k].x, ess = t[k].y / (1.0 + 0.04 * (1.0 / t[k].x - 1.0));
+      const double expected = key.metallic > 0.5f ? e1 : ess + diffuse[ti];
+      EXPECT_NEAR(a[k].mean, expected, 5.0 * a[k].stderr_mc + 3e-3) << what.str() << ", expected " << expected;
+      worst_off = std::max(worst_off, std::fabs(a[k].mean - expected));
+    }
+  }
+  std::printf("worst |albedo - 1| with compensation %.2e; worst |albedo - tables| without %.2e; "
+              "largest standard error %.2e\n", worst_on, worst_off, worst_noise);
+  EXPECT_LT(worst_noise, 1e-3) << "the furnace's noise must stay well below the 1 % tolerance";
+}
+
+// Reciprocity. Off, the specification's BRDF is reciprocal: f(wo, wi) = f(wi, wo). On, the diffuse
+// term stays reciprocal and the specular term is the single-scattering lobe S(wo, wi) (reciprocal)
+// times Turquin's factor of the view: f_on(o, i) − f_on(i, o) must equal
+//   (1 − m)(T_d(μo) − T_d(μi))·S_d(o, i) + m (T_b(μo) − T_b(μi))·S_b(o, i),
+// T_x(μ) = 1 + F0_x (1/E1(μ) − 1), S_d the off BRDF of a black dielectric (F_d·Vis·D), S_b that of
+// a metal of the base colour (F_b·Vis·D).
+TEST_F(BsdfTest, ReciprocityWhereTheModelHasIt) {
+  struct M {
+    float base, metallic, roughness;
+  };
+  const M ms[] = {{0.7f, 0.0f, 0.5f}, {0.9f, 1.0f, 0.35f}, {0.6f, 0.5f, 0.8f}, {1.0f, 0.0f, 1.0f}, {0.3f, 0.2f, 0.2f}};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Material> mats;
+  std::vector<clpt_float4> pairs, queries;
+  const int per = 64;
+  // Per pair, 6 evaluations: on (o,i), on (i,o), off (o,i), off (i,o), S_d (o,i), S_b (o,i).
+  for (const M& m : ms)
+    for (int k = 0; k < per; ++k) {
+      const clpt_float4 o = direction(85.0 * std::sqrt(u(rng)), 360.0 * u(rng));
+      const clpt_float4 i = direction(85.0 * std::sqrt(u(rng)), 360.0 * u(rng));
+      auto add = [&](const Material& mat, clpt_float4 a, const clpt_float4& b, uint32_t flags) {
+        mats.push_back(mat);
+        a.w = float(flags);
+        pairs.push_back(a);
+        pairs.push_back(b);
+      };
+      const Material mat = material(m.base, m.metallic, m.roughness);
+      add(mat, o, i, kOn);
+      add(mat, i, o, kOn);
+      add(mat, o, i, 0u);
+      add(mat, i, o, 0u);
+      add(material(0.0f, 0.0f, m.roughness), o, i, 0u);
+      add(material(m.base, 1.0f, m.roughness), o, i, 0u);
+      queries.push_back(clpt_float4{o.z, m.roughness, 0.0f, 0.0f});
+      queries.push_back(clpt_float4{i.z, m.roughness, 0.0f, 0.0f});
+    }
+  std::vector<clpt_float4> f = eval_pairs(mats, pairs);
+  std::vector<clpt_float4> t = tables(queries);
+  size_t pair = 0;
+  for (const M& m : ms)
+    for (int k = 0; k < per; ++k, ++pair) {
+      const clpt_float4* v = &f[6 * pair];
+      const float cos_o = pairs[12 * pair].z, cos_i = pairs[12 * pair + 1].z;
+      // f = (f·cos) / cos of the incoming direction of each evaluation.
+      const double on_oi = v[0].x / cos_i, on_io = v[1].x / cos_o, off_oi = v[2].x / cos_i, off_io = v[3].x / cos_o;
+      const double s_d = v[4].x / cos_i, s_b = v[5].x / cos_i;
+      std::ostringstream what;
+      what << "base " << m.base << ", metallic " << m.metallic << ", roughness " << m.roughness << ", pair " << k;
+      EXPECT_NEAR(off_oi, off_io, 1e-4 * (1.0 + std::fabs(off_oi))) << what.str() << " (off)";
+      const double k_o = 1.0 / t[2 * pair].x - 1.0, k_i = 1.0 / t[2 * pair + 1].x - 1.0;
+      const double expected = (1.0 - m.metallic) * 0.04 * (k_o - k_i) * s_d + m.metallic * m.base * (k_o - k_i) * s_b;
+      EXPECT_NEAR(on_oi - on_io, expected, 1e-4 * (1.0 + std::fabs(on_oi))) << what.str() << " (on)";
+    }
+}
+
+// The generated tables live only in the build (embedded copies): a kernels/ folder, as with
+// CLPT_KERNEL_DIR, gets them from there, and both give the same preprocessed BSDF.
+TEST(BsdfTables, KernelDirectoryModeFindsTheGeneratedTables) {
+  const std::string embedded = clpt::KernelSources::embedded().preprocess("bsdf_gltf.cl");
+  EXPECT_NE(embedded.find("clpt_ms_espec_avg"), std::string::npos);
+  const std::string disk =
+      clpt::KernelSources::from_directory(std::string(CLPT_SOURCE_DIR) + "/kernels").preprocess("bsdf_gltf.cl");
+  EXPECT_EQ(disk, embedded);
+}
+
+// ---- Rendered furnace through the C API ----
+
+// A white sphere (flat-shaded, so the shading normal is the facet's and no sample is lost below
+// it) under a uniform environment of radiance 1, seen by a camera: with compensation every ring of
+// the sphere (view angles from 0 to ~75°) returns the environment's radiance within 1 %, at every
+// roughness, metal or dielectric. Without it the rough white metal is visibly darker (the test can
+// fail): its mean is below 0.9.
+TEST(BsdfRender, WhiteSphereFurnaceMatchesTheEnvironment) {
+  CLPT_REQUIRE_API_DEVICE();
+  clpt_context ctx = clpt_test::api_fixture().ctx;
+  struct Run {
+    float metallic, roughness;
+    uint32_t flags;
+  };
+  const Run runs[] = {{1.0f, 0.0f, kOn}, {1.0f, 0.25f, kOn}, {1.0f, 0.5f, kOn}, {1.0f, 0.75f, kOn},
+                      {1.0f, 1.0f, kOn}, {0.0f, 0.0f, kOn},  {0.0f, 0.25f, kOn}, {0.0f, 0.5f, kOn},
+                      {0.0f, 0.75f, kOn}, {0.0f, 1.0f, kOn}, {1.0f, 1.0f, 0u}};
+  const uint32_t w = 48, h = 48, spp = 64;
+  std::printf("rendered white sphere under radiance 1 (%ux%u, %u spp): ring means, centre to rim\n", w, h, spp);
+  for (const Run& run : runs) {
+    clpt_test::GltfBuilder b;
+    clpt_test::GltfMaterial m;
+    m.metallic = run.metallic;
+    m.roughness = run.roughness;
+    b.materials.push_back(m);
+    b.meshes.push_back(clpt_test::uv_sphere(0, 0, 0, 1, 48, 96, 0));
+    b.meshes.back().normals.clear();
+    b.camera = true;
+    const std::string js = b.json();
+    clpt_scene s = nullptr;
+    ASSERT_EQ(clpt_scene_load_memory(ctx, js.data(), js.size(), nullptr, "furnace", &s), CLPT_OK)
+        << clpt_context_last_error(ctx);
+    clpt_renderer_settings rs;
+    clpt_renderer_settings_default(&rs);
+    rs.width = w;
+    rs.height = h;
+    rs.max_depth = 4;
+    rs.seed = 3;
+    rs.background[0] = rs.background[1] = rs.background[2] = 1.0f;
+    rs.flags = run.flags;
+    clpt_renderer r = nullptr;
+    ASSERT_EQ(clpt_renderer_create(ctx, s, clpt_test::api_fixture().device, &rs, &r), CLPT_OK)
+        << clpt_context_last_error(ctx);
+    ASSERT_EQ(clpt_renderer_render(r, spp), CLPT_OK) << clpt_renderer_last_error(r);
+    std::vector<float> sums(size_t(w) * h * 4);
+    std::vector<uint32_t> counts(size_t(w) * h);
+    ASSERT_EQ(clpt_renderer_read_sums(r, sums.data(), counts.data(), size_t(w) * h), CLPT_OK);
+    clpt_renderer_release(r);
+    clpt_scene_release(s);
+    // Rings by distance from the image centre relative to the sphere's image radius.
+    const double tan_half = std::tan(0.5 * 0.7), radius_px = (1.0 / std::sqrt(8.0)) / tan_half * 0.5 * h;
+    const double edges[] = {0.0, 0.5, 0.8, 0.95};
+    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, all = 0.0;
+    int n[3] = {0, 0, 0}, hits = 0;
+    for (uint32_t y = 0; y < h; ++y)
+      for (uint32_t x = 0; x < w; ++x) {
+        const size_t p = size_t(y) * w + x;
+        if (sums[p * 4 + 3] < 0.999f * counts[p]) continue;  // only pixels fully on the sphere
+        const double v = sums[p * 4 + 1] / counts[p];
+        const double rho = std::hypot(x + 0.5 - 0.5 * w, y + 0.5 - 0.5 * h) / radius_px;
+        all += v;
+        ++hits;
+        for (int ring = 0; ring < 3; ++ring)
+          if (rho >= edges[ring] && rho < edges[ring + 1]) {
+            sum[ring] += v;
+            sum2[ring] += v * v;
+            ++n[ring];
+          }
+      }
+    ASSERT_GT(hits, 500) << "the sphere should cover much of the image";
+    std::printf("%-10s roughness %.2f compensation %-3s:", run.metallic > 0.5f ? "metal" : "dielectric",
+                run.roughness, run.flags ? "on" : "off");
+    for (int ring = 0; ring < 3; ++ring) {
+      ASSERT_GT(n[ring], 20) << "ring " << ring;
+      const double mean = sum[ring] / n[ring];
+      const double se = std::sqrt(std::max(0.0, sum2[ring] / n[ring] - mean * mean) / n[ring]);
+      std::printf(" %.4f ± %.4f", mean, se);
+      if (run.flags) {
+        EXPECT_NEAR(mean, 1.0, 0.01) << "roughness " << run.roughness << ", metallic " << run.metallic << ", ring " << ring;
+        EXPECT_LT(se, 3e-3) << "ring " << ring << " is too noisy for a 1 % test";
+      }
+    }
+    std::printf("\n");
+    if (!run.flags) {
+      EXPECT_LT(all / hits, 0.9) << "without compensation a rough white metal loses energy";
     }
   }
 }

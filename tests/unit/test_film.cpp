@@ -22,7 +22,11 @@
 #include <string>
 #include <vector>
 
+#include "../gltf_builder.h"
+#include "../test_util.h"
+#include "../zstats.h"
 #include "core/error.h"
+#include "film/error_estimate.h"
 #include "film/film.h"
 
 namespace {
@@ -50,8 +54,10 @@ void write_bytes(const std::string& path, const std::string& bytes) {
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
-clpt_image_settings settings_of(float ev, clpt_tonemap curve, int transparent) {
-  clpt_image_settings s;
+clpt_image_settings settings_of(float ev, clpt_tonemap curve, int transparent,
+                                int premultiplied = 0) {
+  clpt_image_settings s{};
+  s.premultiplied = premultiplied;
   s.exposure_ev = ev;
   s.tonemap = curve;
   s.transparent = transparent;
@@ -209,18 +215,34 @@ TEST(FilmRgba8, SmallImage) {
   img.rgba = {0.0f, 0.5f, 1.0f, 1.0f,      0.18f, 2.0f, -1.0f, 0.5f,   kNaN, kInf, 0.002f, 0.25f,
               0.04f, 0.7f, 0.999f, 0.0f,   1.0f, 1.0f, 1.0f, kNaN,     0.3f, 0.3f, 0.3f, 2.0f};
   std::vector<uint8_t> out(24);
-  clpt::tonemap_rgba8(img, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 1), out.data());
+  clpt::tonemap_rgba8(img, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 0), out.data());
+  // Opaque: the colour as it is, alpha 255.
   // 255 · srgb_encode: 0.5 → 187.5 → 188; 0.18 → 117.6 → 118; 0.002 → 6.59 → 7; 0.04 → 56.3 → 56;
   // 0.7 → 217.8 → 218; 0.999 → 254.9 → 255; 0.3 → 148.9 → 149. NaN, negative → 0; 2, inf → 255.
-  // Alpha: 0.5 → 127.5 → 128, 0.25 → 63.75 → 64, NaN → 0, 2 → 255.
-  const std::vector<uint8_t> expected = {0,  188, 255, 255, 118, 255, 0,   128, 0,   255, 7,   64,
-                                         56, 218, 255, 0,   255, 255, 255, 0,   149, 149, 149, 255};
+  const std::vector<uint8_t> opaque = {0,  188, 255, 255, 118, 255, 0,   255, 0,   255, 7,   255,
+                                       56, 218, 255, 255, 255, 255, 255, 255, 149, 149, 149, 255};
   // clang-format on
-  EXPECT_EQ(out, expected);
+  EXPECT_EQ(out, opaque);
 
-  clpt::tonemap_rgba8(img, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 0), out.data());
-  for (size_t i = 3; i < out.size(); i += 4)
-    EXPECT_EQ(out[i], 255) << "opaque alpha, pixel " << i / 4;
+  // Transparent, straight alpha: the colour divided by alpha (clamped to ≤ 1) before the curve;
+  // alpha 0.5 → 127.5 → 128, 0.25 → 63.75 → 64, 2 → 255; alpha 0 or NaN → all 0.
+  clpt::tonemap_rgba8(img, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 1), out.data());
+  const std::vector<uint8_t> straight = {
+      0, 188, 255, 255,                                                    // alpha 1
+      code8(0.36f, 0.0f, CLPT_TONEMAP_CLAMP), 255, 0, 128,                 // 0.18 / 0.5
+      0, 255, code8(0.008f, 0.0f, CLPT_TONEMAP_CLAMP), 64,                 // 0.002 / 0.25
+      0, 0, 0, 0,   0, 0, 0, 0,                                            // alpha 0, NaN
+      149, 149, 149, 255};                                                 // alpha 2 → 1
+  EXPECT_EQ(out, straight);
+  EXPECT_EQ(straight[4], 162);  // 255 · srgb_encode(0.36) = 161.7
+
+  // Premultiplied: the straight code's encoded value × alpha.
+  clpt::tonemap_rgba8(img, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 1, 1), out.data());
+  EXPECT_EQ(out[4], std::lround(255.0 * 0.5 * clpt::srgb_encode(0.36f)));  // 80.7 → 81
+  EXPECT_EQ(out[5], 128);
+  EXPECT_EQ(out[7], 128);
+  EXPECT_EQ(out[10], std::lround(255.0 * 0.25 * clpt::srgb_encode(0.008f)));
+  EXPECT_EQ(out[1], 188);  // alpha 1: as straight
 
   // Reinhard at +1 ev: 0.5 → 1 → 0.5 → 188.
   clpt::tonemap_rgba8(img, settings_of(1.0f, CLPT_TONEMAP_REINHARD, 0), out.data());
@@ -276,7 +298,7 @@ TEST(FilmRgba8, RejectsBadInput) {
   Image img = random_image(2, 2, 1);
   std::vector<uint8_t> out(16);
   expect_error(CLPT_ERROR_INVALID_ARGUMENT, [&] {
-    clpt::tonemap_rgba8(img, settings_of(0.0f, static_cast<clpt_tonemap>(3), 0),
+    clpt::tonemap_rgba8(img, settings_of(0.0f, static_cast<clpt_tonemap>(4), 0),
                         out.data());  // no such curve
   });
   expect_error(CLPT_ERROR_INVALID_ARGUMENT, [&] {
@@ -343,8 +365,13 @@ TEST(FilmExr, RoundTripBitExact) {
   for (uint32_t w : {1u, 300u}) {
     const Image small = random_image(w, 1, 4);
     const std::string p = output_path("small.exr");
-    clpt::save_image(p, small, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 0));
+    clpt::save_image(p, small, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 1));
     EXPECT_TRUE(same_bits(clpt::load_exr(p).rgba, small.rgba)) << w;
+    // An opaque image (not transparent): the colour bit for bit, alpha 1.
+    clpt::save_image(p, small, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 0));
+    const Image opaque = clpt::load_exr(p);
+    for (size_t i = 0; i < small.rgba.size(); ++i)
+      EXPECT_EQ(opaque.rgba[i], i % 4 == 3 ? 1.0f : small.rgba[i]) << w << " float " << i;
   }
 }
 
@@ -681,6 +708,400 @@ void check_reference(const std::string& stem, float expected_alpha) {
 TEST(FilmReferences, MitsubaCornellBoxRgb) { check_reference("CornellBox/mitsuba_16384spp", 1.0f); }
 TEST(FilmReferences, CyclesCornellBoxRgba) {
   check_reference("CornellBox/cycles_purediffuse_4096spp", 1.0f);
+}
+
+// ---- AgX, ACES, the colour path ----
+
+// AgX: black stays black, middle grey lands on the sigmoid's pivot (display 0.5, decoded to
+// linear), greys stay grey, bright values approach white, saturated colours desaturate towards
+// white (the "path to white"), and the sigmoid follows the published AgX base curve (the 6th-order
+// polynomial fit of it) within 0.005 in display terms.
+TEST(FilmTonemap, AgxKnownValues) {
+  using clpt::tonemap_value;
+  EXPECT_EQ(tonemap_value(0.0f, 0.0f, CLPT_TONEMAP_AGX), 0.0f);
+  EXPECT_NEAR(tonemap_value(0.18f, 0.0f, CLPT_TONEMAP_AGX), clpt::srgb_decode(0.5f), 1e-6);
+  EXPECT_NEAR(tonemap_value(0.09f, 1.0f, CLPT_TONEMAP_AGX), clpt::srgb_decode(0.5f), 1e-6);  // exposure
+  EXPECT_GT(tonemap_value(1e4f, 0.0f, CLPT_TONEMAP_AGX), 0.999f);
+  auto poly = [](double x) {
+    return ((((((15.5 * x - 40.14) * x + 31.96) * x - 6.868) * x + 0.4298) * x + 0.1191) * x) - 0.00232;
+  };
+  for (int i = 1; i <= 100; ++i) {
+    const double x = i / 100.0;  // log encoding: 16.5 stops from 2^-10 · 0.18
+    const float linear = static_cast<float>(0.18 * std::exp2(x * 16.5 - 10.0));
+    const double display = clpt::srgb_encode(tonemap_value(linear, 0.0f, CLPT_TONEMAP_AGX));
+    EXPECT_NEAR(display, poly(x), 0.005) << "x " << x;
+  }
+  float grey[3] = {0.3f, 0.3f, 0.3f}, out[3];
+  clpt::tonemap_rgb(grey, 0.0f, CLPT_TONEMAP_AGX, out);
+  EXPECT_NEAR(out[0], out[1], 1e-6f);
+  EXPECT_NEAR(out[1], out[2], 1e-6f);
+  float red[3] = {4.0f, 0.0f, 0.0f};
+  clpt::tonemap_rgb(red, 0.0f, CLPT_TONEMAP_AGX, out);
+  EXPECT_GT(out[0], out[1]);
+  EXPECT_NEAR(out[1], out[2], 0.05f);
+  float red_bright[3] = {4000.0f, 0.0f, 0.0f}, out_bright[3];
+  clpt::tonemap_rgb(red_bright, 0.0f, CLPT_TONEMAP_AGX, out_bright);
+  EXPECT_GT(out_bright[1], out[1] + 0.2f) << "a very bright red must move towards white";
+  for (float v : out_bright) EXPECT_LE(v, 1.0f);
+  // Other curves: tonemap_rgb is tonemap_value per channel.
+  float c[3] = {0.2f, 1.7f, 5.0f};
+  for (clpt_tonemap curve : {CLPT_TONEMAP_CLAMP, CLPT_TONEMAP_REINHARD, CLPT_TONEMAP_ACES}) {
+    clpt::tonemap_rgb(c, 0.5f, curve, out);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(out[k], clpt::tonemap_value(c[k], 0.5f, curve));
+  }
+  // Monotone and in [0, 1] along grey; NaN and negatives are 0.
+  float previous = 0.0f;
+  for (int i = 0; i <= 4000; ++i) {
+    const float t = tonemap_value(i * 5e-3f, 0.0f, CLPT_TONEMAP_AGX);
+    ASSERT_GE(t, previous) << i;
+    ASSERT_LE(t, 1.0f);
+    previous = t;
+  }
+  EXPECT_EQ(tonemap_value(kNaN, 0.0f, CLPT_TONEMAP_AGX), 0.0f);
+  EXPECT_EQ(tonemap_value(-1.0f, 0.0f, CLPT_TONEMAP_AGX), 0.0f);
+  EXPECT_GT(tonemap_value(kInf, 0.0f, CLPT_TONEMAP_AGX), 0.999f);
+  clpt_tonemap t;
+  EXPECT_EQ(clpt_tonemap_from_name("AgX", &t), CLPT_OK);
+  EXPECT_EQ(t, CLPT_TONEMAP_AGX);
+  EXPECT_EQ(clpt_tonemap_from_name("linear", &t), CLPT_OK);
+  EXPECT_EQ(t, CLPT_TONEMAP_CLAMP);
+}
+
+// ---- Alpha ----
+
+TEST(FilmAlpha, PremultipliedStraightRoundTrip) {
+  Image img = random_image(32, 8, 5, 0.0f, 10.0f);
+  for (size_t i = 3; i < img.rgba.size(); i += 4) img.rgba[i] = float((i / 4) % 11) / 10.0f;  // 0 … 1
+  Image straight = img;
+  clpt::premultiply(img);
+  for (size_t i = 0; i < img.rgba.size(); i += 4)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_FLOAT_EQ(img.rgba[i + c], straight.rgba[i + c] * straight.rgba[i + 3]);
+  clpt::unpremultiply(img);
+  for (size_t i = 0; i < img.rgba.size(); i += 4) {
+    for (int c = 0; c < 3; ++c) {
+      if (straight.rgba[i + 3] > 0.0f)
+        EXPECT_NEAR(img.rgba[i + c], straight.rgba[i + c], 1e-5f * straight.rgba[i + c]) << i;
+      else
+        EXPECT_EQ(img.rgba[i + c], 0.0f) << "alpha 0 has no colour";
+    }
+    EXPECT_EQ(img.rgba[i + 3], straight.rgba[i + 3]);
+  }
+  // 8-bit: a premultiplied film pixel of alpha a gives the straight code of its colour / a.
+  Image px;
+  px.width = px.height = 1;
+  px.rgba = {0.1f, 0.2f, 0.3f, 0.25f};
+  uint8_t out[4];
+  clpt::tonemap_rgba8(px, settings_of(0.0f, CLPT_TONEMAP_CLAMP, 1), out);
+  EXPECT_EQ(out[0], code8(0.4f, 0.0f, CLPT_TONEMAP_CLAMP));
+  EXPECT_EQ(out[1], code8(0.8f, 0.0f, CLPT_TONEMAP_CLAMP));
+  EXPECT_EQ(out[2], 255);
+  EXPECT_EQ(out[3], 64);
+}
+
+// ---- EXR layers (AOVs) ----
+
+TEST(FilmExr, AovLayers) {
+  const Image img = random_image(7, 5, 8);
+  std::vector<clpt::ImageLayer> layers = {{"albedo", {"R", "G", "B"}, {}},
+                                          {"normal", {"X", "Y", "Z"}, {}},
+                                          {"depth", {"Z"}, {}}};
+  for (auto& l : layers) l.data = random_image(7, 5, 9 + uint32_t(l.channels.size())).rgba;
+  for (auto& l : layers) l.data.resize(l.channels.size() * 35);
+  const std::string path = output_path("layers.exr");
+  clpt::save_exr(path, img, layers);
+  EXPECT_TRUE(same_bits(clpt::load_exr(path).rgba, img.rgba)) << "the RGBA part is unchanged";
+  EXRVersion version;
+  ASSERT_EQ(ParseEXRVersionFromFile(&version, path.c_str()), TINYEXR_SUCCESS);
+  EXRHeader header;
+  InitEXRHeader(&header);
+  const char* err = nullptr;
+  ASSERT_EQ(ParseEXRHeaderFromFile(&header, &version, path.c_str(), &err), TINYEXR_SUCCESS);
+  std::vector<std::string> names;
+  for (int c = 0; c < header.num_channels; ++c) names.push_back(header.channels[c].name);
+  const std::vector<std::string> expected = {"A", "B", "G", "R", "albedo.B", "albedo.G", "albedo.R",
+                                             "depth.Z", "normal.X", "normal.Y", "normal.Z"};
+  EXPECT_EQ(names, expected);
+  EXRImage exr;
+  InitEXRImage(&exr);
+  ASSERT_EQ(LoadEXRImageFromFile(&exr, &header, path.c_str(), &err), TINYEXR_SUCCESS);
+  auto channel = [&](const std::string& n) {
+    const int c = int(std::find(names.begin(), names.end(), n) - names.begin());
+    return reinterpret_cast<const float*>(exr.images[c]);
+  };
+  for (size_t i = 0; i < 35; ++i) {
+    EXPECT_EQ(channel("albedo.G")[i], layers[0].data[3 * i + 1]);
+    EXPECT_EQ(channel("normal.Z")[i], layers[1].data[3 * i + 2]);
+    EXPECT_EQ(channel("depth.Z")[i], layers[2].data[i]);
+  }
+  FreeEXRImage(&exr);
+  FreeEXRHeader(&header);
+  layers[2].data.pop_back();
+  expect_error(CLPT_ERROR_INVALID_ARGUMENT, [&] { clpt::save_exr(path, img, layers); });
+}
+
+// ---- Renders: transparent film, AOVs, the error estimate ----
+
+// Two quads facing the camera (at z = 3, looking down −Z, yfov 0.7): a metal one at z = 0 on the
+// left and a dielectric one at z = −1 on the right, lit only by the constant background.
+constexpr float kQuadZ[2] = {0.0f, -1.0f};
+constexpr float kQuadX[2][2] = {{-0.9f, -0.1f}, {0.1f, 0.9f}};
+constexpr float kQuadY[2] = {-0.5f, 0.5f};
+constexpr float kBase[2][3] = {{0.8f, 0.4f, 0.2f}, {0.3f, 0.6f, 0.9f}};
+
+std::string two_quads() {
+  clpt_test::GltfBuilder b;
+  for (int q = 0; q < 2; ++q) {
+    clpt_test::GltfMaterial m;
+    for (int c = 0; c < 3; ++c) m.base[c] = kBase[q][c];
+    m.metallic = q == 0 ? 1.0f : 0.0f;
+    m.roughness = q == 0 ? 0.4f : 1.0f;
+    b.materials.push_back(m);
+    clpt_test::GltfMesh mesh;
+    const float x0 = kQuadX[q][0], x1 = kQuadX[q][1], y0 = kQuadY[0], y1 = kQuadY[1], z = kQuadZ[q];
+    mesh.positions = {x0, y0, z, x1, y0, z, x1, y1, z, x0, y1, z};
+    mesh.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    mesh.indices = {0, 1, 2, 0, 2, 3};
+    mesh.material = uint32_t(q);
+    b.meshes.push_back(mesh);
+  }
+  b.camera = true;
+  return b.json();
+}
+
+// Which quad covers the whole pixel (all four corners' rays hit it), or -1; and which pixels no
+// quad touches (-2). Camera as in two_quads, film w × h.
+int pixel_cover(uint32_t px, uint32_t py, uint32_t w, uint32_t h) {
+  const double t = std::tan(0.35);
+  int inside[2] = {0, 0}, touching = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double sx = (2.0 * (px + (k & 1)) / w - 1.0) * t * w / h, sy = (1.0 - 2.0 * (py + (k >> 1)) / h) * t;
+    for (int q = 0; q < 2; ++q) {
+      const double d = 3.0 - kQuadZ[q], x = sx * d, y = sy * d;
+      const bool in = x > kQuadX[q][0] && x < kQuadX[q][1] && y > kQuadY[0] && y < kQuadY[1];
+      const double m = 0.02;  // a margin for "not touching"
+      touching += x > kQuadX[q][0] - m && x < kQuadX[q][1] + m && y > kQuadY[0] - m && y < kQuadY[1] + m;
+      inside[q] += in;
+    }
+  }
+  if (inside[0] == 4) return 0;
+  if (inside[1] == 4) return 1;
+  return touching == 0 ? -2 : -1;
+}
+
+struct RenderFixture : ::testing::Test {
+  void SetUp() override { CLPT_REQUIRE_API_DEVICE(); }
+  static clpt_scene load(const std::string& js, const char* name) {
+    clpt_scene s = nullptr;
+    EXPECT_EQ(clpt_scene_load_memory(clpt_test::api_fixture().ctx, js.data(), js.size(), nullptr, name, &s),
+              CLPT_OK)
+        << clpt_context_last_error(clpt_test::api_fixture().ctx);
+    return s;
+  }
+  static clpt_renderer make(clpt_scene s, uint32_t w, uint32_t h, uint32_t flags, uint32_t seed,
+                            float background = 0.0f) {
+    clpt_renderer_settings rs;
+    clpt_renderer_settings_default(&rs);
+    rs.width = w;
+    rs.height = h;
+    rs.seed = seed;
+    rs.max_depth = 4;
+    rs.flags = flags;
+    rs.background[0] = rs.background[1] = rs.background[2] = background;
+    clpt_renderer r = nullptr;
+    EXPECT_EQ(clpt_renderer_create(clpt_test::api_fixture().ctx, s, clpt_test::api_fixture().device, &rs, &r),
+              CLPT_OK)
+        << clpt_context_last_error(clpt_test::api_fixture().ctx);
+    return r;
+  }
+  static std::vector<float> linear(clpt_renderer r, uint32_t w, uint32_t h) {
+    std::vector<float> v(size_t(w) * h * 4);
+    EXPECT_EQ(clpt_renderer_read_linear(r, v.data(), v.size()), CLPT_OK);
+    return v;
+  }
+};
+
+// The transparent film: where no quad is, alpha 0 and no colour (the opaque render shows the
+// background there); on the quads alpha 1 and the colour of the opaque render (the background
+// still lights them): Welch's t-test per pixel over 8 batches each (tests/zstats.h).
+TEST_F(RenderFixture, TransparentFilm) {
+  constexpr uint32_t W = 32, H = 24, kBatches = 8, kSpp = 8;
+  clpt_scene s = load(two_quads(), "two quads");
+  std::vector<std::vector<float>> batches[2];
+  for (int transparent = 0; transparent < 2; ++transparent)
+    for (uint32_t b = 0; b < kBatches; ++b) {
+      clpt_renderer r = make(s, W, H,
+                             CLPT_RENDER_ENERGY_COMPENSATION | (transparent ? CLPT_RENDER_TRANSPARENT : 0u),
+                             100 * transparent + b, 2.0f);
+      ASSERT_EQ(clpt_renderer_render(r, kSpp), CLPT_OK);
+      batches[transparent].push_back(linear(r, W, H));
+      clpt_renderer_release(r);
+    }
+  // Only fully covered pixels take part in the t-test; the rest must match exactly.
+  std::vector<std::vector<float>> covered[2];
+  size_t n_covered = 0, n_empty = 0;
+  for (int t = 0; t < 2; ++t)
+    for (const auto& img : batches[t]) {
+      std::vector<float> c;
+      for (uint32_t py = 0; py < H; ++py)
+        for (uint32_t px = 0; px < W; ++px) {
+          const int cover = pixel_cover(px, py, W, H);
+          const float* p = &img[4 * (size_t(py) * W + px)];
+          if (cover >= 0) {
+            c.insert(c.end(), p, p + 4);
+            EXPECT_EQ(p[3], 1.0f) << "covered pixel " << px << "," << py;
+          } else if (cover == -2) {
+            for (int k = 0; k < 3; ++k) EXPECT_EQ(p[k], t ? 0.0f : 2.0f) << px << "," << py;
+            EXPECT_EQ(p[3], 0.0f) << "empty pixel " << px << "," << py;
+          }
+          if (t == 0 && &img == &batches[0][0]) n_covered += cover >= 0, n_empty += cover == -2;
+        }
+      covered[t].push_back(c);
+    }
+  EXPECT_GT(n_covered, 100u);
+  EXPECT_GT(n_empty, 100u);
+  const clpt_test::ZTestResult z =
+      clpt_test::z_test(clpt_test::batch_statistics(covered[1]), clpt_test::batch_statistics(covered[0]));
+  EXPECT_EQ(z.failed, 0u) << "covered pixels differ between the transparent and opaque films (min p "
+                          << z.min_p << ")";
+  EXPECT_GT(z.tested, 100u);
+  clpt_scene_release(s);
+}
+
+// AOVs of the two quads: albedo = the OIDN-style blend of the base colour (metal: the base colour;
+// dielectric: 0.04 + 0.96 · base), normal +Z, depth = distance along the pixel's ray to the plane;
+// pixels without a quad are 0.
+TEST_F(RenderFixture, AovsOfKnownPlanes) {
+  constexpr uint32_t W = 32, H = 24;
+  clpt_scene s = load(two_quads(), "two quads");
+  clpt_renderer r = make(s, W, H, CLPT_RENDER_ENERGY_COMPENSATION, 3);
+  ASSERT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_ALBEDO, nullptr, 0), CLPT_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(clpt_renderer_render_aovs(r, 16), CLPT_OK) << clpt_renderer_last_error(r);
+  std::vector<float> albedo(3 * W * H), normal(3 * W * H), depth(W * H);
+  ASSERT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_ALBEDO, albedo.data(), albedo.size()), CLPT_OK);
+  ASSERT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_NORMAL, normal.data(), normal.size()), CLPT_OK);
+  ASSERT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_DEPTH, depth.data(), depth.size()), CLPT_OK);
+  EXPECT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_DEPTH, depth.data(), depth.size() - 1), CLPT_ERROR_INVALID_ARGUMENT);
+  const double t = std::tan(0.35);
+  int checked[2] = {0, 0};
+  for (uint32_t py = 0; py < H; ++py)
+    for (uint32_t px = 0; px < W; ++px) {
+      const size_t i = size_t(py) * W + px;
+      const int q = pixel_cover(px, py, W, H);
+      if (q == -1) continue;
+      for (int c = 0; c < 3; ++c) {
+        const float want = q < 0 ? 0.0f : q == 0 ? kBase[0][c] : 0.04f + 0.96f * kBase[1][c];
+        EXPECT_NEAR(albedo[3 * i + c], want, 1e-5f) << "albedo " << px << "," << py;
+        EXPECT_NEAR(normal[3 * i + c], q < 0 ? 0.0f : (c == 2 ? 1.0f : 0.0f), 1e-5f) << px << "," << py;
+      }
+      if (q < 0) {
+        EXPECT_EQ(depth[i], 0.0f);
+        continue;
+      }
+      const double sx = (2.0 * (px + 0.5) / W - 1.0) * t * W / H, sy = (1.0 - 2.0 * (py + 0.5) / H) * t;
+      const double want = (3.0 - kQuadZ[q]) * std::sqrt(sx * sx + sy * sy + 1.0);
+      EXPECT_NEAR(depth[i], want, 2e-3 * want) << "depth " << px << "," << py;
+      ++checked[q];
+    }
+  EXPECT_GT(checked[0], 30);
+  EXPECT_GT(checked[1], 30);
+  // More samples keep the ones there; a changed camera starts over (still the same values here).
+  EXPECT_EQ(clpt_renderer_render_aovs(r, 24), CLPT_OK);
+  clpt_camera cam;
+  clpt_renderer_get_camera(r, &cam);
+  cam.position[0] += 0.01f;
+  ASSERT_EQ(clpt_renderer_set_camera(r, &cam), CLPT_OK);
+  EXPECT_EQ(clpt_renderer_render_aovs(r, 4), CLPT_OK);
+  clpt_renderer_release(r);
+  clpt_scene_release(s);
+}
+
+// The error estimate against the true relMSE: the Cornell box at 24 × 24, a reference of 1024 spp
+// (its own noise, 1/16 of the test images', is taken out), test images of 64 spp rendered in 8
+// batches with an estimate after each; estimate and truth summed over 4 seeds (one 24 × 24 estimate
+// alone scatters by ±25 %: fireflies). Independent sampler: within a factor 1.5 either way
+// (measured 0.79 here; fireflies bias the estimate low, error_estimate.h). Sobol: the estimate is
+// high (the halves are less well stratified than the whole; measured 1.1–3.2, mean 1.9, for single
+// seeds), so it must be within [1/1.5, 3.5] of the truth.
+TEST_F(RenderFixture, ErrorEstimateMatchesTrueError) {
+  constexpr uint32_t W = 24, H = 24, kRef = 1024, kSpp = 64, kSeeds = 4;
+  clpt_scene s = nullptr;
+  ASSERT_EQ(clpt_scene_load_default(clpt_test::api_fixture().ctx, &s), CLPT_OK);
+  for (uint32_t flags : {CLPT_RENDER_INDEPENDENT_SAMPLER, 0u}) {
+    clpt_renderer ref = make(s, W, H, CLPT_RENDER_ENERGY_COMPENSATION | flags, 77);
+    ASSERT_EQ(clpt_renderer_render(ref, kRef), CLPT_OK);
+    const std::vector<float> reference = linear(ref, W, H);
+    clpt_renderer_release(ref);
+    double est_sum = 0.0, truth_sum = 0.0;
+    for (uint32_t seed = 5; seed < 5 + kSeeds; ++seed) {
+      clpt_renderer r = make(s, W, H, CLPT_RENDER_ENERGY_COMPENSATION | flags, seed);
+      double est = 0.0;
+      EXPECT_EQ(clpt_renderer_estimate_error(r, &est), CLPT_OK);
+      EXPECT_TRUE(std::isinf(est)) << "no samples yet";
+      for (uint32_t b = 0; b < 8; ++b) {
+        ASSERT_EQ(clpt_renderer_render(r, kSpp / 8), CLPT_OK);
+        ASSERT_EQ(clpt_renderer_estimate_error(r, &est), CLPT_OK);
+        if (b == 0) {
+          EXPECT_TRUE(std::isinf(est)) << "one half is empty after one batch";
+        }
+      }
+      const std::vector<float> img = linear(r, W, H);
+      double e = 0.0;
+      for (size_t i = 0; i < img.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const double d = double(img[i]) - reference[i];
+        e += d * d / (double(reference[i]) * reference[i] + 0.01);
+      }
+      e /= 3.0 * W * H;
+      est_sum += est;
+      truth_sum += e / (1.0 + double(kSpp) / kRef);  // E[e] = noise · (1 + kSpp/kRef), independent
+      if (seed == 5) {
+        // A reset starts the halves over.
+        ASSERT_EQ(clpt_renderer_reset(r), CLPT_OK);
+        ASSERT_EQ(clpt_renderer_render(r, 4), CLPT_OK);
+        ASSERT_EQ(clpt_renderer_estimate_error(r, &est), CLPT_OK);
+        EXPECT_TRUE(std::isinf(est)) << "after a reset";
+      }
+      clpt_renderer_release(r);
+    }
+    const double ratio = est_sum / truth_sum;
+    RecordProperty(flags ? "independent_ratio" : "sobol_ratio", std::to_string(ratio));
+    EXPECT_GT(ratio, 1.0 / 1.5) << (flags ? "independent" : "sobol") << ": estimate "
+                                << est_sum / kSeeds << " vs true " << truth_sum / kSeeds;
+    EXPECT_LT(ratio, flags ? 1.5 : 3.5) << (flags ? "independent" : "sobol") << ": estimate "
+                                        << est_sum / kSeeds << " vs true " << truth_sum / kSeeds;
+  }
+  clpt_scene_release(s);
+}
+
+// The estimator itself on synthetic films: two halves of known variance.
+TEST(FilmErrorEstimate, SyntheticHalves) {
+  constexpr uint32_t W = 64, H = 64;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const double mu = 0.5, sigma = 0.2;
+  std::vector<float> sums(4 * W * H, 0.0f);
+  std::vector<uint32_t> counts(W * H, 0);
+  clpt::ErrorHalves h;
+  h.add(W, H, sums.data(), counts.data());
+  EXPECT_TRUE(std::isinf(h.relmse()));
+  uint32_t n = 0;
+  for (uint32_t batch : {4u, 4u, 8u, 8u}) {
+    for (size_t p = 0; p < W * H; ++p) {
+      for (uint32_t k = 0; k < batch; ++k)
+        for (int c = 0; c < 3; ++c) sums[4 * p + c] += float(mu + sigma * noise(rng));
+      counts[p] += batch;
+    }
+    n += batch;
+    h.add(W, H, sums.data(), counts.data());
+  }
+  EXPECT_EQ(h.half_samples(0), 12u);
+  EXPECT_EQ(h.half_samples(1), 12u);
+  const double truth = sigma * sigma / n / (mu * mu + 0.01);
+  EXPECT_NEAR(h.relmse() / truth, 1.0, 0.05);  // 12288 terms: ~1.3 % standard error
+  std::fill(counts.begin(), counts.end(), 1u);  // the film went back: start over
+  h.add(W, H, sums.data(), counts.data());
+  EXPECT_TRUE(std::isinf(h.relmse()));
 }
 
 }  // namespace

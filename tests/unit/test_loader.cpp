@@ -513,8 +513,10 @@ TEST(Loader, SunFromDirectionalLight) {
   ASSERT_TRUE(s.has_sun);
   expect_vec(s.sun.direction, {0, 1, 0});
   expect_vec(s.sun.irradiance, {2, 4, 4});
-  ASSERT_EQ(s.warnings.size(), 1u);
-  EXPECT_NE(s.warnings[0].find("point/spot"), std::string::npos) << s.warnings[0];
+  // The point light is loaded as a punctual light (no longer skipped with a warning).
+  EXPECT_TRUE(s.warnings.empty());
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_FALSE(s.lights[0].spot);
 }
 
 TEST(Loader, MaterialsAndEmissiveStrength) {

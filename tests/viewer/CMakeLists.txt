@@ -17,7 +17,7 @@ add_executable(clpt_png_diff png_diff.cpp)
 target_link_libraries(clpt_png_diff PRIVATE PkgConfig::STB clpt_warnings)
 
 set(VIEW_OUT ${CMAKE_BINARY_DIR}/test-output/viewer)
-foreach(name matches_render camera_move resize robustness)
+foreach(name matches_render camera_move resize robustness hdri hdri_robustness)
   add_test(NAME viewer.${name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${name} $<TARGET_FILE:clpt>
                    $<TARGET_FILE:clpt_png_diff> ${VIEW_OUT} ${CLPT_TEST_DEVICE} ${CMAKE_CURRENT_SOURCE_DIR})
@@ -34,4 +34,9 @@ add_test(NAME viewer.bad_script
                  -DEXIT=1 "-DREGEX=expected a frame number" -P ${PROJECT_SOURCE_DIR}/tests/cli/check.cmake)
 add_test(NAME viewer.help COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:clpt>;view;--help" -DEXIT=0
                                    "-DREGEX=--spp-limit" -P ${PROJECT_SOURCE_DIR}/tests/cli/check.cmake)
-set_tests_properties(viewer.missing_scene viewer.bad_script viewer.help PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")
+# So is a missing --hdri file (a map that cannot be parsed is reported once the renderer loads it).
+add_test(NAME viewer.missing_hdri
+         COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:clpt>;view;--hdri;${VIEW_OUT}/no/such/map.hdr" -DEXIT=1
+                 "-DREGEX=--hdri: cannot open .*no/such/map.hdr" -P ${PROJECT_SOURCE_DIR}/tests/cli/check.cmake)
+set_tests_properties(viewer.missing_scene viewer.bad_script viewer.help viewer.missing_hdri
+                     PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")

@@ -61,6 +61,44 @@ case $test in
     grep -q "cannot load" view.log || fail "the failed load was not reported"
     grep -Eq "^image .*samples=([3-9]|[1-9][0-9]+)" view.log || fail "rendering stopped after the failed load"
     ;;
+  hdri)
+    # The scene is lit by its sun (and the background); the HDRI comes by script, then its
+    # strength, rotation and the sun's angular diameter. The window must show `clpt render` with
+    # the same options.
+    cp "$src/../data/scenes/hdri_spot.exr" .
+    scene=$src/../data/scenes/sun_only.gltf
+    "$clpt" render "$scene" --device "$device" --width 96 --height 72 --spp 8 --seed 3 --hdri hdri_spot.exr \
+      --hdri-strength 2.5 --hdri-rotation 40 --sun-angle 10 -o render.png --quiet || fail "clpt render failed"
+    view "$scene" --size 96x72 --spp-limit 8 --seed 3 --script "$src/hdri.script" --screenshot view.png ||
+      fail "clpt view exited $?"
+    "$png_diff" before.png with_hdri.png --expect-different --tolerance 8 || fail "the HDRI did not change the image"
+    "$png_diff" with_hdri.png view.png --expect-different --tolerance 8 || fail "strength/rotation/sun angle changed nothing"
+    "$png_diff" view.png render.png --tolerance 1 --size 96x72 || fail "the window does not show clpt render --hdri"
+    # One renderer; two kernels: the scene's and, once the map came, the one with HDRI code.
+    grep -q "renderers_created=1 kernel_builds=2 " view.log || fail "strength, rotation or sun angle rebuilt the kernel"
+    grep -q 'hdri="hdri_spot.exr"' view.log || fail "the HDRI is not in use at the end"
+    ;;
+  hdri_robustness)
+    cp "$src/../data/scenes/hdri_spot.exr" .
+    echo "this is not an image" >garbage.hdr
+    scene=$src/../data/scenes/sun_only.gltf
+    env=(--hdri hdri_spot.exr --hdri-strength 2 --hdri-rotation -30 --sun-angle 5)
+    "$clpt" render "$scene" --device "$device" --width 96 --height 72 --spp 8 --seed 3 "${env[@]}" -o render.png \
+      --quiet || fail "clpt render failed"
+    view "$scene" --size 96x72 --spp-limit 8 --seed 3 "${env[@]}" --transparent --script "$src/hdri_robustness.script" \
+      --screenshot view.png || fail "clpt view did not exit 0 after bad HDRIs"
+    grep -q "^error: cannot load the HDRI: .*no-such-map.hdr.*kept the previous environment" view.log ||
+      fail "the missing map was not reported"
+    grep -q "^error: cannot load the HDRI: .*garbage.hdr.*kept the previous environment" view.log ||
+      fail "the dropped bad map was not reported"
+    grep -q "renderers_created=2 " view.log || fail "B did not recreate the renderer (transparent film flag)"
+    "$clpt" render "$scene" --device "$device" --width 96 --height 72 --spp 8 --seed 3 --sun-angle 5 \
+      -o render_removed.png --quiet || fail "clpt render failed"
+    "$png_diff" removed.png render_removed.png --tolerance 1 --size 96x72 ||
+      fail "after hdri-remove the window does not show clpt render without the HDRI"
+    "$png_diff" view.png render.png --tolerance 1 --size 96x72 ||
+      fail "after the bad maps, the new renderer and the map removed and set again the window does not show clpt render with the HDRI"
+    ;;
   *) fail "unknown test $test" ;;
 esac
 echo "ok: viewer.$test"

@@ -296,20 +296,26 @@ CLPT_API clpt_status clpt_renderer_set_sun(clpt_renderer renderer, const clpt_su
 
 /* ---- Reading and saving the image ---- */
 typedef enum clpt_tonemap {
-  CLPT_TONEMAP_CLAMP = 0,    /* linear, clipped to [0,1] */
+  CLPT_TONEMAP_CLAMP = 0,    /* "linear": linear, clipped to [0,1] */
   CLPT_TONEMAP_REINHARD = 1, /* x / (1 + x) per channel */
-  CLPT_TONEMAP_ACES = 2      /* Narkowicz's fit of the ACES filmic curve */
+  CLPT_TONEMAP_ACES = 2,     /* Narkowicz's 2015 fit of the ACES filmic curve (RRT + ODT), per channel */
+  CLPT_TONEMAP_AGX = 3       /* Troy Sobotka's AgX, base look: inset matrix, log2 encoding from −10 to
+                                +6.5 EV around 0.18, sigmoid, outset (host/film/film.cpp) */
 } clpt_tonemap;
 
 typedef struct clpt_image_settings {
   float exposure_ev;        /* linear values are scaled by 2^exposure_ev before the curve (default 0) */
   clpt_tonemap tonemap;     /* default CLPT_TONEMAP_CLAMP */
   int transparent;          /* 1: alpha = coverage of geometry; 0: alpha = 1 (default) */
+  int premultiplied;        /* 8-bit / PNG only, with transparent: 0 (default) straight alpha, as PNG
+                               defines it: colour = the tonemapped, sRGB-encoded unpremultiplied colour
+                               (film colour / alpha); 1: that encoded colour × alpha. EXR is always
+                               premultiplied (linear colour and alpha = coverage, OpenEXR's rule). */
 } clpt_image_settings;
 
 CLPT_API void clpt_image_settings_default(clpt_image_settings* settings);
 
-/* Tonemaps a named curve; parses "clamp", "reinhard", "aces". */
+/* Tonemaps a named curve; parses "linear" (or "clamp"), "reinhard", "aces", "agx". */
 CLPT_API clpt_status clpt_tonemap_from_name(const char* name, clpt_tonemap* out);
 
 /* Linear RGBA, the mean over the samples so far, width × height × 4 floats, row 0 at the top. Alpha
@@ -327,10 +333,108 @@ CLPT_API clpt_status clpt_renderer_read_rgba8(clpt_renderer renderer,
                                               const clpt_image_settings* settings, uint8_t* rgba,
                                               size_t size);
 
-/* Saves the image; the format follows the extension: .png (tonemapped 8-bit RGBA, sRGB), .exr
- * (linear float RGBA), .pfm (linear float RGB, bottom row first as the format defines). */
+/* Saves the image; the format follows the extension: .png (tonemapped 8-bit RGBA, sRGB; alpha as
+ * settings->premultiplied says), .exr (linear float RGBA, premultiplied: RGB = radiance sums / n,
+ * A = coverage with settings->transparent, else 1), .pfm (linear float RGB, bottom row first as the
+ * format defines). */
 CLPT_API clpt_status clpt_renderer_save(clpt_renderer renderer, const char* path,
                                         const clpt_image_settings* settings);
+
+/* ---- Environment map (HDRI) and the sun's size ----
+ * An equirectangular map lights the scene from every direction and is what escaped rays see
+ * (camera rays included); without one they see the constant `background`. Orientation (the one of
+ * the project's scenes/INDEX.md, matching Cycles): a world direction (x, y, z) at rotation 0 looks
+ * up u = 0.5 + atan2(z, x) / 2π, v = 0.5 + asin(y) / π, image row from the top (1 − v) · height:
+ * the image centre is seen along +X, u = 0.75 along +Z, the top row along +Y. Texels are
+ * bilinearly filtered; the map is importance-sampled (luminance × sin θ) and combined with BSDF
+ * sampling by MIS. */
+typedef struct clpt_environment {
+  float strength;       /* radiance multiplier, finite and >= 0 (default 1) */
+  float rotation_deg;   /* turn of the map about +Y in degrees, right-handed (counter-clockwise
+                           seen from above): what is seen along +X at 0 is then seen along
+                           (cos R, 0, −sin R) (default 0) */
+  int uniform_sampling; /* 1: sample the sphere uniformly instead of by importance (for
+                           comparisons; default 0) */
+} clpt_environment;
+
+CLPT_API void clpt_environment_default(clpt_environment* env);
+
+/* Loads `path` (a Radiance .hdr or OpenEXR .exr file, told apart by its content) as the
+ * environment map; NULL or "" removes the map. Errors name the file: CLPT_ERROR_IO (missing,
+ * unreadable), CLPT_ERROR_PARSE (not an HDR/EXR file, corrupt), CLPT_ERROR_INVALID_SCENE (a side of
+ * 0 or over 32768 texels, over 2^27 texels). NaN, infinite and negative texel values are set to
+ * black with a warning (clpt_renderer_environment_warnings). The first map (or removing the last)
+ * rebuilds the kernel; a further map only replaces the buffers. Strength, rotation and sampling
+ * stay as set. Clears the film; on failure nothing changes. */
+CLPT_API clpt_status clpt_renderer_set_environment_map(clpt_renderer renderer, const char* path);
+
+/* Strength, rotation and sampling of the map (launch parameters: no rebuild). Fails with
+ * CLPT_ERROR_INVALID_ARGUMENT for a negative or non-finite strength or a non-finite rotation. */
+CLPT_API clpt_status clpt_renderer_set_environment(clpt_renderer renderer, const clpt_environment* env);
+
+/* The settings as last set; *has_map (may be NULL) is 1 while a map is loaded. */
+CLPT_API clpt_status clpt_renderer_get_environment(clpt_renderer renderer, clpt_environment* env,
+                                                   int* has_map);
+
+/* Warnings of the loaded map, one line each separated by '\n' ("" if none or no map). Valid
+ * until the next call on renderer. */
+CLPT_API const char* clpt_renderer_environment_warnings(clpt_renderer renderer);
+
+/* Angular DIAMETER of the sun disc in degrees, [0, 90) (Blender's "Angle" of a sun lamp; the real
+ * sun is about 0.53). 0 (default, what a KHR_lights_punctual directional light means) is a delta
+ * light. Above 0 the sun is a disc of uniform radiance, sampled over its cone and by BSDF rays
+ * with MIS, whose irradiance on a surface facing it stays the light's intensity. A launch
+ * parameter (no rebuild). Fails with CLPT_ERROR_UNSUPPORTED when the scene has no sun. */
+CLPT_API clpt_status clpt_renderer_set_sun_angle(clpt_renderer renderer, float diameter_deg);
+CLPT_API clpt_status clpt_renderer_get_sun_angle(clpt_renderer renderer, float* diameter_deg);
+
+/* ---- AOVs and the error estimate (host/api/api_film.cpp) ---- */
+
+/* First-hit AOVs, the inputs a denoiser wants: of the first surface each camera ray sees (through
+ * alpha-masked / blended surfaces as the path tracer sees them, with the same sub-pixel jitter):
+ *   albedo  3 floats a pixel: Open Image Denoise's albedo for the glTF BRDF, the layers blended:
+ *           mix(0.04 + 0.96·base, base, metallic), base = base colour × texture × COLOR_0
+ *   normal  3 floats a pixel: the world-space shading normal (normal map applied), turned towards
+ *           the camera
+ *   depth   1 float a pixel: distance along the camera ray (from the eye, or from the image plane
+ *           of an orthographic camera), scene units
+ * averaged over the AOV samples of the pixel; a camera ray that hits nothing adds 0 to albedo and
+ * normal (so they are weighted by coverage, like a premultiplied colour) and nothing to depth (the
+ * mean over the hits; 0 where none hit). */
+typedef enum clpt_aov {
+  CLPT_AOV_ALBEDO = 0,
+  CLPT_AOV_NORMAL = 1,
+  CLPT_AOV_DEPTH = 2
+} clpt_aov;
+#define CLPT_AOV_BIT(aov) (1u << (aov)) /* for the `aovs` masks below */
+
+/* Makes the renderer's AOVs hold at least `samples` samples per pixel of the current camera and
+ * film (a changed camera or film size starts them over; samples already there are kept). The
+ * first call builds the AOV kernel (cached like the render kernel). Does not touch the film. */
+CLPT_API clpt_status clpt_renderer_render_aovs(clpt_renderer renderer, uint32_t samples);
+
+/* Reads one AOV (after clpt_renderer_render_aovs): width × height × 3 floats for albedo and normal,
+ * × 1 for depth, row 0 at the top; `count` is the number of floats at out. */
+CLPT_API clpt_status clpt_renderer_read_aov(clpt_renderer renderer, clpt_aov aov, float* out,
+                                            size_t count);
+
+/* clpt_renderer_save and, for each AOV in the mask `aovs` (rendered with `aov_samples` samples as
+ * by clpt_renderer_render_aovs): .exr — extra layers of the same file, channels albedo.R/G/B,
+ * normal.X/Y/Z, depth.Z (float32); .png — separate files beside it, NAME.albedo.png (sRGB),
+ * NAME.normal.png (n · 0.5 + 0.5, linear), NAME.depth.png (depth / the largest depth, linear;
+ * 0 = none); .pfm — NAME.albedo.pfm, NAME.normal.pfm, NAME.depth.pfm (linear floats). */
+CLPT_API clpt_status clpt_renderer_save_with_aovs(clpt_renderer renderer, const char* path,
+                                                  const clpt_image_settings* settings,
+                                                  uint32_t aovs, uint32_t aov_samples);
+
+/* The estimated relative MSE of the image so far (noise only), from two half-films: each call folds
+ * the samples rendered since the previous call into the half with fewer samples, so call it between
+ * clpt_renderer_render calls (as `clpt render --target-error` does after each batch). With half
+ * means a, b (n_a, n_b samples) and full mean m per pixel and channel:
+ *   relMSE ≈ mean of ((a − b)² · n_a·n_b / (n_a + n_b)²) / (m² + 0.01)   ((a − b)²/4 for equal halves)
+ * *relmse is +inf until both halves have samples. A film that was reset or resized starts the
+ * halves over. Biases: host/film/error_estimate.h. */
+CLPT_API clpt_status clpt_renderer_estimate_error(clpt_renderer renderer, double* relmse);
 
 #ifdef __cplusplus
 }
