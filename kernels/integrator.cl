@@ -124,10 +124,15 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     Hit hit;
 #ifdef CLPT_HIT_FILTER
     /* One seed for each ray this vertex may trace (always drawn, so the dimensions that follow
-     * do not depend on which rays were traced). */
+     * do not depend on which rays were traced); only blended surfaces use them. */
+#ifdef CLPT_HAS_ALPHA_BLEND
     const uint seed_hit = (uint)(sampler_next(&smp) * 16777216.0f);
     const uint seed_sun = (uint)(sampler_next(&smp) * 16777216.0f);
     const uint seed_light = (uint)(sampler_next(&smp) * 16777216.0f);
+#else
+    sampler_skip(&smp, 3u);
+    const uint seed_hit = 0u, seed_sun = 0u, seed_light = 0u;
+#endif
     (void)seed_sun;
     (void)seed_light;
     filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
@@ -185,9 +190,25 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
      * dimensions per vertex). Two-dimensional samples come from one Sobol pair each
      * (sampler_next_2d starts at an even dimension); the 1D choices are paired too: punctual
      * light with emitter pick, BSDF lobe with Russian roulette. */
+    /* Numbers of lights a kernel variant lacks are skipped, not computed. */
+#ifdef CLPT_HAS_SUN
     const float2 u_sun = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_sun = (float2)(0.0f);
+#endif
+#ifdef CLPT_HAS_ENVIRONMENT
     const float2 u_env = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_env = (float2)(0.0f);
+#endif
+#if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
     const float2 u_picks = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_picks = (float2)(0.0f);
+#endif
     const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
     const float u_env0 = u_env.x, u_env1 = u_env.y;
     const float u_punctual = u_picks.x;
@@ -277,7 +298,12 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 
     /* ---- Emissive triangles: next-event estimation with MIS ---- */
     const float u_pick = u_picks.y;
+#ifdef CLPT_HAS_EMISSIVE
     const float2 u_em = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_em = (float2)(0.0f);
+#endif
     const float u_em0 = u_em.x;
     const float u_em1 = u_em.y;
     (void)u_pick;

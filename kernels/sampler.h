@@ -113,7 +113,7 @@ uint sampler_next_bits(Sampler* s) {
     /* A new pair: its own shuffle of the sample indices (an Owen scramble of the index read as a
      * fraction maps each aligned block of 2^k indices onto an aligned block of 2^k indices, so the
      * shuffled first 2^k samples are still a (0,k,2)-net), and its own value scrambles. */
-    s->pair_seed = hash_u32(s->key ^ hash_u32((d >> 1) * 0xc2b2ae35u + 0x27d4eb2fu));
+    s->pair_seed = hash_u32(s->key + (d >> 1) * 0x9e3779b9u);
     s->shuffled = owen_scramble(s->index, s->pair_seed);
   }
   /* owen_scramble(x) = reverse(permutation(reverse(x))), and both values are cheapest reversed:
@@ -125,6 +125,12 @@ uint sampler_next_bits(Sampler* s) {
 
 /* Uniform in [0, 1): the top 24 bits, so the float is exact and never rounds up to 1. */
 float sampler_next(Sampler* s) { return (float)(sampler_next_bits(s) >> 8) * (1.0f / 16777216.0f); }
+
+/* Dimensions a kernel variant does not use (a light or feature compiled out): skipped without being
+ * computed, so every variant gives each use the same dimensions. */
+void sampler_skip(Sampler* s, uint count) { s->dimension += count; }
+
+void sampler_skip_2d(Sampler* s) { s->dimension += (s->dimension & 1u) + 2u; }
 
 /* A 2D sample from one Sobol pair: skips to the next even dimension first (one dimension is left
  * unused when the count so far is odd), so the two values are a stratified pair. */

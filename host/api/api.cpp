@@ -217,34 +217,16 @@ clpt_status clpt_renderer_create(clpt_context ctx, clpt_scene scene, int32_t dev
   return guarded(&ctx->last_error, [&] {
     CLPT_REQUIRE(out, "out is NULL");
     CLPT_REQUIRE(scene, "scene is NULL");
-    clpt_renderer_settings s;
-    clpt_renderer_settings_default(&s);
-    if (settings) s = *settings;
     uint32_t index = device_index < 0 ? clpt::select_device(ctx->devices, "")
                                       : static_cast<uint32_t>(device_index);
     CLPT_REQUIRE(index < ctx->devices.size(),
                  "device index " + std::to_string(device_index) + " out of range (" +
                      std::to_string(ctx->devices.size()) + " devices)");
-    clpt::RendererConfig cfg;
-    cfg.width = s.width;
-    cfg.height = s.height;
-    cfg.max_depth = s.max_depth;
-    cfg.seed = s.seed;
-    cfg.background = glm::vec3(s.background[0], s.background[1], s.background[2]);
-    cfg.samples_per_launch = s.samples_per_launch;
-    CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT |
-                             CLPT_RENDER_INDEPENDENT_SAMPLER)) == 0,
-                 "unknown bits in renderer settings flags");
-    cfg.flags = s.flags;
-    cfg.cache_dir = ctx->cache_dir;
-    cfg.kernel_werror = ctx->kernel_werror;
+    const clpt::RendererConfig cfg = clpt_api::renderer_config(ctx, settings);
     auto r = std::make_unique<clpt_renderer_t>();
     r->renderer = std::make_unique<clpt::Renderer>(ctx->devices[index], *ctx->sources, scene->scene,
                                                    scene->packed, cfg);
-    r->camera = scene->scene.camera;
-    r->has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0;
-    r->sources = ctx->sources.get();
-    r->sun = scene->scene.sun;
+    clpt_api::init_renderer_handle(*r, ctx, scene);
     *out = r.release();
   });
 }

@@ -32,7 +32,7 @@ struct clpt_scene_t {
 };
 
 struct clpt_renderer_t {
-  std::unique_ptr<clpt::Renderer> renderer;
+  std::unique_ptr<clpt::Renderer> renderer;  // a clpt::MultiRenderer for clpt_renderer_create_multi
   std::atomic<bool> cancel{false};
   std::string last_error;
   clpt::SceneCamera camera;  // as last set (the renderer keeps only the device form)
@@ -72,5 +72,35 @@ inline clpt_status guarded(std::string* error, F&& f) {
   do {                          \
     if (!(cond)) clpt::fail(CLPT_ERROR_INVALID_ARGUMENT, msg); \
   } while (0)
+
+// Renderer settings (NULL: the defaults) as a RendererConfig with the context's cache and -Werror;
+// unknown flag bits are CLPT_ERROR_INVALID_ARGUMENT. (clpt_renderer_create, _create_multi)
+inline clpt::RendererConfig renderer_config(clpt_context ctx, const clpt_renderer_settings* settings) {
+  clpt_renderer_settings s;
+  clpt_renderer_settings_default(&s);
+  if (settings) s = *settings;
+  CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT |
+                           CLPT_RENDER_INDEPENDENT_SAMPLER)) == 0,
+               "unknown bits in renderer settings flags");
+  clpt::RendererConfig cfg;
+  cfg.width = s.width;
+  cfg.height = s.height;
+  cfg.max_depth = s.max_depth;
+  cfg.seed = s.seed;
+  cfg.background = glm::vec3(s.background[0], s.background[1], s.background[2]);
+  cfg.samples_per_launch = s.samples_per_launch;
+  cfg.flags = s.flags;
+  cfg.cache_dir = ctx->cache_dir;
+  cfg.kernel_werror = ctx->kernel_werror;
+  return cfg;
+}
+
+// The handle's copies of the scene's state (camera, sun) and the context's kernel sources.
+inline void init_renderer_handle(clpt_renderer_t& r, clpt_context ctx, clpt_scene scene) {
+  r.camera = scene->scene.camera;
+  r.has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0;
+  r.sources = ctx->sources.get();
+  r.sun = scene->scene.sun;
+}
 
 }  // namespace clpt_api

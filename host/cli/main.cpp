@@ -39,6 +39,7 @@ const char* kMainHelp =
     "  render [SCENE]   render a glTF/GLB scene (default: the built-in Cornell box) to an image\n"
     "  view [SCENE]     interactive preview: a window showing the image converge, fly camera\n"
     "  info             list OpenCL platforms and devices\n"
+    "  merge PARTS -o OUT  add partial renders (clpt render --partial) into one image\n"
     "  help             this text\n"
     "\n"
     "`clpt <command> --help` describes a command's options.\n";
@@ -60,7 +61,15 @@ const char* kRenderHelp =
     "  --width W            image width in pixels (default 512)\n"
     "  --height H           image height in pixels (default 512)\n"
     "  --device D           gpu, cpu, an index from `clpt info`, or part of a device name\n"
-    "                       (default: the first GPU, else the CPU)\n"
+    "                       (default: the first GPU, else the CPU); `all` or a list D1,D2,... renders\n"
+    "                       on several devices at once (sample batches dealt to each; the load\n"
+    "                       balance is printed at the end)\n"
+    "  --samples-from I     first sample index (default 0); with --samples-to J: indices I..J-1\n"
+    "  --samples-to J       one past the last sample index (J - I samples; replaces --spp)\n"
+    "  --partial FILE       write the film's sums and counts of that range (FILE.part.exr) for\n"
+    "                       `clpt merge`; -o is then written only when given\n"
+    "  --samples-per-launch N  samples per pixel of each kernel launch (default: adaptive); a fixed\n"
+    "                       N with part sizes that are multiples of N makes merges reproducible\n"
     "  --seed S             random seed; the same seed gives the same image (default 0)\n"
     "  --max-depth D        maximum scattering events per path (default 16; 1 = direct light)\n"
     "  --exposure EV        exposure in stops for PNG output (default 0)\n"
@@ -93,6 +102,20 @@ const char* kRenderHelp =
     "  -h, --help           this text\n"
     "\n"
     "Ctrl-C finishes the launch in flight, writes the image accumulated so far and exits 130.\n";
+
+const char* kMergeHelp =
+    "usage: clpt merge PART.part.exr... -o OUT.{png,exr,pfm,part.exr} [options]\n"
+    "\n"
+    "Adds partial renders (clpt render --partial) of one image: they must have the same scene,\n"
+    "size, seed, depth, flags and settings, and disjoint sample ranges (an overlap is an error, a\n"
+    "gap a warning). OUT.part.exr is again a partial render (merge further later).\n"
+    "\n"
+    "  -o, --output FILE    output image (required)\n"
+    "  --exposure EV        exposure in stops for PNG output (default 0)\n"
+    "  --tonemap NAME       PNG output curve: linear, reinhard, aces, agx (default linear)\n"
+    "  --alpha MODE         PNG alpha of a transparent render: straight (default) or premultiplied\n"
+    "  -q, --quiet          no summary line\n"
+    "  -h, --help           this text\n";
 
 const char* kInfoHelp =
     "usage: clpt info [SCENE.gltf|SCENE.glb] [options]\n"
@@ -248,6 +271,9 @@ int cmd_render(int argc, char** argv) {
   clpt_renderer_settings_default(&rs);
   clpt_image_settings is;
   clpt_image_settings_default(&is);
+  std::string partial;  // --partial: the film's sums and counts (issue 9)
+  uint32_t samples_from = 0, samples_to = 0;
+  bool have_samples_to = false, have_output = false;
 
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
@@ -296,6 +322,18 @@ int cmd_render(int argc, char** argv) {
       rs.flags &= ~CLPT_RENDER_ENERGY_COMPENSATION;
     } else if (a == "-o" || a == "--output") {
       if (!value(&output) || output.empty()) return error("render: " + a + " needs a file name");
+      have_output = true;
+    } else if (a == "--samples-from" || a == "--samples-to") {
+      uint32_t x = 0;
+      if (!value(&v) || !parse_uint(v, 0, 0xfffffffeu, &x))
+        return error("render: " + a + " needs a sample index 0…4294967294");
+      (a == "--samples-from" ? samples_from : samples_to) = x;
+      have_samples_to = have_samples_to || a == "--samples-to";
+    } else if (a == "--partial") {
+      if (!value(&partial) || partial.empty()) return error("render: --partial needs a file name (.part.exr)");
+    } else if (a == "--samples-per-launch") {
+      if (!value(&v) || !parse_uint(v, 1, 1u << 20, &rs.samples_per_launch))
+        return error("render: --samples-per-launch needs an integer 1…1048576");
     } else if (a == "--spp") {
       if (!value(&v) || !parse_uint(v, 1, 1u << 30, &spp)) return error("render: --spp needs an integer 1…2^30");
       have_spp = true;
@@ -341,9 +379,28 @@ int cmd_render(int argc, char** argv) {
       return error("render: more than one scene given ('" + scene_path + "', '" + a + "')");
     }
   }
-  std::string ext = output.size() >= 4 ? output.substr(output.size() - 4) : "";
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
-  if (ext != ".png" && ext != ".exr" && ext != ".pfm")
+  if (have_samples_to) {
+    if (samples_to <= samples_from)
+      return error("render: --samples-to " + std::to_string(samples_to) + " must be above --samples-from " +
+                   std::to_string(samples_from));
+    if (have_spp && spp != samples_to - samples_from)
+      return error("render: --spp " + std::to_string(spp) + " disagrees with --samples-from/--samples-to (" +
+                   std::to_string(samples_to - samples_from) + " samples)");
+    spp = samples_to - samples_from;
+    have_spp = true;
+  } else if (uint64_t(samples_from) + spp > 0xffffffffu) {
+    return error("render: --samples-from " + std::to_string(samples_from) + " + --spp passes 2^32 - 1");
+  }
+  const bool write_image = partial.empty() || have_output;
+  auto lower_tail = [](const std::string& f, size_t n) {
+    std::string t = f.size() >= n ? f.substr(f.size() - n) : "";
+    std::transform(t.begin(), t.end(), t.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    return t;
+  };
+  if (!partial.empty() && lower_tail(partial, 4) != ".exr")
+    return error("render: --partial file '" + partial + "' must end in .exr (e.g. frame.0.part.exr)");
+  std::string ext = lower_tail(output, 4);
+  if (write_image && ext != ".png" && ext != ".exr" && ext != ".pfm")
     return error("render: output '" + output + "' must end in .png, .exr or .pfm");
 
   Context c;
@@ -355,11 +412,28 @@ int cmd_render(int argc, char** argv) {
   clpt_status st = scene_path.empty() ? clpt_scene_load_default(c.ctx, &c.scene)
                                       : clpt_scene_load_file(c.ctx, scene_path.c_str(), &c.scene);
   if (st != CLPT_OK) return error(clpt_context_last_error(c.ctx));
-  uint32_t device_index = 0;
-  if (clpt_device_select(c.ctx, device.c_str(), &device_index) != CLPT_OK)
-    return error(clpt_context_last_error(c.ctx));
-  if (clpt_renderer_create(c.ctx, c.scene, static_cast<int32_t>(device_index), &rs, &c.renderer) != CLPT_OK)
-    return error(clpt_context_last_error(c.ctx));
+  // --device: one spec, `all`, or specs separated by commas (several devices: issue 9).
+  std::vector<uint32_t> devices;
+  if (device == "all") {
+    uint32_t n = 0;
+    clpt_device_count(c.ctx, &n);
+    for (uint32_t k = 0; k < n; ++k) devices.push_back(k);
+    if (devices.empty()) return error("render: --device all: no OpenCL devices found");
+  } else {
+    for (size_t b = 0; b <= device.size();) {
+      const size_t e = std::min(device.find(',', b), device.size());
+      uint32_t k = 0;
+      if (clpt_device_select(c.ctx, device.substr(b, e - b).c_str(), &k) != CLPT_OK)
+        return error(clpt_context_last_error(c.ctx));
+      devices.push_back(k);
+      b = e + 1;
+    }
+  }
+  uint32_t device_index = devices[0];
+  st = devices.size() > 1
+           ? clpt_renderer_create_multi(c.ctx, c.scene, devices.data(), uint32_t(devices.size()), &rs, &c.renderer)
+           : clpt_renderer_create(c.ctx, c.scene, static_cast<int32_t>(device_index), &rs, &c.renderer);
+  if (st != CLPT_OK) return error(clpt_context_last_error(c.ctx));
   if (!hdri.empty() && (clpt_renderer_set_environment_map(c.renderer, hdri.c_str()) != CLPT_OK ||
                         clpt_renderer_set_environment(c.renderer, &env) != CLPT_OK))
     return error(clpt_renderer_last_error(c.renderer));
@@ -376,6 +450,9 @@ int cmd_render(int argc, char** argv) {
 
   clpt_device_info di;
   clpt_device_get_info(c.ctx, device_index, &di);
+  if (devices.size() > 1) std::snprintf(di.name, sizeof di.name, "%zu devices", devices.size());
+  if (samples_from > 0 && clpt_renderer_set_next_sample(c.renderer, samples_from) != CLPT_OK)
+    return error(clpt_renderer_last_error(c.renderer));
   if (!have_spp && (time_limit > 0.0 || target_error > 0.0)) spp = 1u << 30;  // the other limit decides
   const bool progress = !quiet && isatty(STDERR_FILENO);
   if (!quiet) {
@@ -396,7 +473,10 @@ int cmd_render(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   auto t0 = std::chrono::steady_clock::now();
-  uint32_t done = 0, batch = 1;
+  // With a fixed launch size every batch is a multiple of it, so launches cover the same sample
+  // indices however the range is split (what makes merged parts reproducible).
+  const uint32_t launch = std::max<uint32_t>(1, rs.samples_per_launch);
+  uint32_t done = 0, batch = launch;
   bool cancelled = false;
   while (done < spp && !g_interrupted) {
     uint32_t n = std::min(batch, spp - done);
@@ -407,6 +487,7 @@ int cmd_render(int argc, char** argv) {
       const double per_sample = done > 0 ? now / done : 0.0;
       if (per_sample > 0.0)
         n = static_cast<uint32_t>(std::clamp((time_limit - now) / per_sample, 1.0, double(n)));
+      if (n > launch) n -= n % launch;
     }
     auto b0 = std::chrono::steady_clock::now();
     st = clpt_renderer_render(c.renderer, n);
@@ -445,7 +526,25 @@ int cmd_render(int argc, char** argv) {
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (progress) std::fputc('\n', stderr);
 
-  if (done > 0 || !cancelled) {
+  if (!partial.empty() && (done > 0 || !cancelled) &&
+      clpt_renderer_save_partial(c.renderer, c.scene, scene_path.empty() ? "default scene" : scene_path.c_str(),
+                                 partial.c_str()) != CLPT_OK)
+    return error(clpt_renderer_last_error(c.renderer));
+  uint32_t device_count = 1;
+  clpt_renderer_device_count(c.renderer, &device_count);
+  for (uint32_t k = 0; device_count > 1 && k < device_count; ++k) {
+    // The load balance: each device's share of the samples and how busy it was.
+    clpt_device_stats ds;
+    if (clpt_renderer_get_device_stats(c.renderer, k, &ds) != CLPT_OK) continue;
+    if (ds.failed) std::fprintf(stderr, "clpt: warning: %s (its samples went to the other devices)\n", ds.error);
+    if (quiet) continue;
+    std::fprintf(stderr, "clpt: %s: %llu spp (%.1f%%), %llu launches, busy %.2f s (%.0f%% of %.2f s), %.2f Msamples/s\n",
+                 ds.name, static_cast<unsigned long long>(ds.samples), done ? 100.0 * ds.samples / done : 0.0,
+                 static_cast<unsigned long long>(ds.batches), ds.busy_seconds,
+                 100.0 * ds.busy_seconds / std::max(elapsed, 1e-9), elapsed,
+                 ds.busy_seconds > 0 ? ds.samples_rendered * double(rs.width) * rs.height / ds.busy_seconds / 1e6 : 0.0);
+  }
+  if (write_image && (done > 0 || !cancelled)) {
     if (clpt_renderer_save_with_aovs(c.renderer, output.c_str(), &is, aovs,
                                      std::max<uint32_t>(1, std::min<uint32_t>(done, 64))) != CLPT_OK)
       return error(clpt_renderer_last_error(c.renderer));
@@ -457,9 +556,68 @@ int cmd_render(int argc, char** argv) {
     std::fprintf(stderr, "clpt: %s %u spp in %s (%.2f Msamples/s)%s\n",
                  cancelled ? "interrupted after" : "rendered", done, format_duration(elapsed).c_str(),
                  done * double(rs.width) * rs.height / std::max(elapsed, 1e-9) / 1e6,
-                 done > 0 ? (", wrote " + output).c_str() : ", nothing written");
+                 done == 0 ? ", nothing written"
+                 : (", wrote " + (write_image ? output : std::string()) +
+                    (write_image && !partial.empty() ? " and " : "") + partial).c_str());
   }
   return cancelled ? 130 : 0;
+}
+
+// `clpt merge`: partial renders (clpt render --partial) added into one image (issue 9).
+int cmd_merge(int argc, char** argv) {
+  std::vector<std::string> parts;
+  std::string output;
+  bool quiet = false;
+  clpt_image_settings is;
+  clpt_image_settings_default(&is);
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i], v;
+    auto value = [&](std::string* out) {
+      if (i + 1 >= argc) return false;
+      *out = argv[++i];
+      return true;
+    };
+    if (a == "-h" || a == "--help") {
+      std::fputs(kMergeHelp, stdout);
+      return 0;
+    } else if (a == "-q" || a == "--quiet") {
+      quiet = true;
+    } else if (a == "-o" || a == "--output") {
+      if (!value(&output) || output.empty()) return error("merge: " + a + " needs a file name");
+    } else if (a == "--exposure") {
+      if (!value(&v) || !parse_float(v, &is.exposure_ev)) return error("merge: --exposure needs a number");
+    } else if (a == "--tonemap") {
+      if (!value(&v) || clpt_tonemap_from_name(v.c_str(), &is.tonemap) != CLPT_OK)
+        return error("merge: --tonemap needs linear, reinhard, aces or agx");
+    } else if (a == "--alpha") {
+      if (!value(&v) || (v != "straight" && v != "premultiplied"))
+        return error("merge: --alpha needs straight or premultiplied");
+      is.premultiplied = v == "premultiplied";
+    } else if (!a.empty() && a[0] == '-') {
+      return error("merge: unknown option '" + a + "' (see clpt merge --help)");
+    } else {
+      parts.push_back(a);
+    }
+  }
+  if (parts.empty()) return error("merge: no partial renders given (see clpt merge --help)");
+  if (output.empty()) return error("merge: -o OUT.{png,exr,pfm,part.exr} is required");
+  Context c;
+  if (clpt_context_create(nullptr, &c.ctx) != CLPT_OK) return error("cannot create a context");
+  std::vector<const char*> paths;
+  for (const std::string& p : parts) paths.push_back(p.c_str());
+  clpt_merge_result mr;
+  if (clpt_partials_merge(c.ctx, paths.data(), uint32_t(paths.size()), output.c_str(), &is, &mr) != CLPT_OK)
+    return error("merge: " + std::string(clpt_context_last_error(c.ctx)));
+  for (size_t b = 0; mr.warning_count > 0 && b < std::strlen(mr.warnings);) {
+    const size_t e = std::string(mr.warnings).find('\n', b);
+    std::fprintf(stderr, "clpt: warning: %s\n", std::string(mr.warnings).substr(b, e - b).c_str());
+    b = e == std::string::npos ? std::strlen(mr.warnings) : e + 1;
+  }
+  if (!quiet)
+    std::fprintf(stderr, "clpt: merged %zu parts: %ux%u, %llu spp (samples %u-%u), wrote %s\n", parts.size(),
+                 mr.width, mr.height, static_cast<unsigned long long>(mr.samples), mr.sample_begin,
+                 mr.sample_end, output.c_str());
+  return 0;
 }
 
 }  // namespace
@@ -472,6 +630,7 @@ int main(int argc, char** argv) {
   std::string cmd = argv[1];
   if (cmd == "render") return cmd_render(argc - 2, argv + 2);
   if (cmd == "info") return cmd_info(argc - 2, argv + 2);
+  if (cmd == "merge") return cmd_merge(argc - 2, argv + 2);
   if (cmd == "view") {
 #ifdef CLPT_HAVE_VIEWER
     return clpt_view_main(argc - 2, argv + 2);

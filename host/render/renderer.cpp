@@ -24,6 +24,13 @@ DeviceBuffer upload(cl_context ctx, const std::vector<T>& data, const char* what
 constexpr double kTargetLaunchSecondsGpu = 0.03;
 constexpr double kTargetLaunchSecondsCpu = 0.25;
 
+// FNV-1a, 64 bit: a stable hash of bytes (settings_hash; the same on every host).
+uint64_t fnv1a(const void* data, size_t size, uint64_t h = 14695981039346656037ull) {
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
 }  // namespace
 
 Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
@@ -166,6 +173,8 @@ void Renderer::reset() {
                                film_count_.bytes(), 0, nullptr, nullptr),
            "clEnqueueFillBuffer", "clearing the film counts");
   samples_ = 0;
+  next_sample_ = 0;
+  ranges_.clear();
 }
 
 void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows) {
@@ -190,16 +199,25 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
 bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
   const bool gpu = queue_->device().info.type == CLPT_DEVICE_GPU;
   const double target = gpu ? kTargetLaunchSecondsGpu : kTargetLaunchSecondsCpu;
+  if (uint64_t(next_sample_) + samples > uint64_t(UINT32_MAX)) {
+    fail(CLPT_ERROR_INVALID_ARGUMENT, "sample indices " + std::to_string(next_sample_) + " + " +
+                                          std::to_string(samples) + " reach 2^32 - 1");
+  }
   uint32_t done = 0;
   while (done < samples) {
     if (cancel.load()) return false;
     uint32_t n = std::min(spp_per_launch_, samples - done);
     auto t0 = Clock::now();
-    launch(samples_, n, 0, config_.height);
+    launch(next_sample_, n, 0, config_.height);
     check_cl(clFinish(queue_->queue()), "clFinish", "rendering samples");
     double dt = seconds_since(t0);
     stats_.render_seconds += dt;
+    ++stats_.launches;
+    if (ranges_.empty() || ranges_.back().second != next_sample_)
+      ranges_.emplace_back(next_sample_, next_sample_);
+    ranges_.back().second += n;
     samples_ += n;
+    next_sample_ += n;
     done += n;
     if (config_.samples_per_launch == 0 && n == spp_per_launch_) {
       // Aim the next launch at the target duration; grow at most 2× a step.
@@ -209,6 +227,19 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
     }
   }
   return true;
+}
+
+bool Renderer::render_range(uint32_t begin, uint32_t count, const std::atomic<bool>& cancel) {
+  set_next_sample(begin);
+  return render(count, cancel);
+}
+
+uint64_t Renderer::settings_hash() const {
+  RenderParams p = params_;
+  p.sample_begin = p.sample_count = p.row_begin = 0;  // per launch, not per image
+  uint64_t h = fnv1a(&p, sizeof(p));
+  h = fnv1a(&env_hash_, sizeof(env_hash_), h);
+  return fnv1a(&features_, sizeof(features_), h);  // the kernel's code (not -Werror)
 }
 
 void Renderer::read_film(float* sums, uint32_t* counts) const {
@@ -273,6 +304,7 @@ void Renderer::set_environment(const Environment* env) {
     params_.env_width = params_.env_height = 0;
     env_name_.clear();
     env_warnings_.clear();
+    env_hash_ = 0;
     reset();
     return;
   }
@@ -287,6 +319,8 @@ void Renderer::set_environment(const Environment* env) {
   params_.env_height = env->height;
   env_name_ = env->name;
   env_warnings_ = env->warnings;
+  env_hash_ = fnv1a(env->texels.data(), env->texels.size() * sizeof(env->texels[0]),
+                    fnv1a(&env->width, sizeof(env->width)));
   stats_.bytes_textures = textures_.bytes() + texture_levels_.bytes() + texels_.bytes() +
                           env_texels_.bytes() + env_cdf_.bytes();
   reset();
@@ -330,6 +364,8 @@ void Renderer::resize(uint32_t width, uint32_t height) {
   params_.camera.aspect = static_cast<float>(width) / static_cast<float>(height);
   stats_.bytes_film = film_sum_.bytes() + film_count_.bytes();
   samples_ = 0;
+  next_sample_ = 0;
+  ranges_.clear();
   if (config_.samples_per_launch == 0) {
     // Keep launches near their target duration: time per sample scales with the pixel count.
     double scaled = double(spp_per_launch_) * double(old_pixels) / double(pixels);

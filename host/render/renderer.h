@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "device/device.h"
@@ -33,28 +34,54 @@ struct RendererStats {
   uint64_t bytes_bvh = 0, bytes_geometry = 0, bytes_shading = 0, bytes_film = 0;
   uint64_t bytes_textures = 0;  // texels (all mip levels) and texture descriptors; not in shading
   std::string build_options;
+  uint64_t launches = 0;  // kernel launches of render() so far
 };
 
+// The functions marked virtual are those MultiRenderer (host/render/multi_renderer.h) overrides to
+// deal samples to several devices: it is a Renderer whose own (base) part is its first device, so
+// every client of a Renderer (the C API, AovPass) drives several devices unchanged.
 class Renderer {
  public:
   Renderer(const DeviceEntry& device, const KernelSources& sources, const Scene& scene,
            const PackedScene& packed, const RendererConfig& config);
-  ~Renderer();
+  virtual ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Renders `samples` more samples per pixel. Returns false if `cancel` became true (the film
-  // then holds the whole passes that finished).
-  bool render(uint32_t samples, const std::atomic<bool>& cancel);
-  void reset();
+  // Renders `samples` more samples per pixel, sample indices next_sample() … + samples − 1.
+  // Returns false if `cancel` became true (the film then holds the whole passes that finished).
+  // Throws CLPT_ERROR_INVALID_ARGUMENT when the indices would reach 2^32 − 1.
+  virtual bool render(uint32_t samples, const std::atomic<bool>& cancel);
+  // Sample indices [begin, begin + count): set_next_sample(begin), then render(count).
+  bool render_range(uint32_t begin, uint32_t count, const std::atomic<bool>& cancel);
+  // Clears the film; the next sample index goes back to 0.
+  virtual void reset();
 
-  uint32_t sample_count() const { return samples_; }
+  // Samples per pixel in the film (what render() added since the film was cleared).
+  virtual uint32_t sample_count() const { return samples_; }
+  // The sample index the next render() starts at: 0 after a clear, then advanced by render().
+  // Setting it does not touch the film, so ranges rendered one after another add up (partial
+  // renders of one image: clpt render --samples-from).
+  virtual uint32_t next_sample() const { return next_sample_; }
+  virtual void set_next_sample(uint32_t index) { next_sample_ = index; }
+  // The sample indices the film holds: ranges [first, second) in the order rendered (a range
+  // continued by the next render() is extended).
+  virtual std::vector<std::pair<uint32_t, uint32_t>> film_ranges() const { return ranges_; }
+  // Samples per pixel of the next launch (fixed by config.samples_per_launch, else adaptive).
+  uint32_t launch_samples() const { return spp_per_launch_; }
   uint32_t width() const { return config_.width; }
   uint32_t height() const { return config_.height; }
-  const RendererStats& stats() const { return stats_; }
+  const RendererConfig& config() const { return config_; }
+  const DeviceEntry& device() const { return queue_->device(); }
+  virtual const RendererStats& stats() const { return stats_; }
+  // A hash of everything but the sample range that decides the image (the launch parameters:
+  // camera, size, seed, depth, flags, lights, background; the environment map's texels and the
+  // kernel's feature bits): equal hashes, equal images. For checking partial renders before they
+  // are merged.
+  uint64_t settings_hash() const;
 
   // The raw film: sums (4 floats a pixel) and counts; either may be null.
-  void read_film(float* sums, uint32_t* counts) const;
+  virtual void read_film(float* sums, uint32_t* counts) const;
 
   // The options the render kernel is built with for this scene (features, stack size, …).
   static std::string build_options(const PackedScene& packed, bool werror);
@@ -78,6 +105,8 @@ class Renderer {
   uint32_t bvh_depth_ = 0;
   DeviceBuffer film_sum_, film_count_;
   uint32_t samples_ = 0;
+  uint32_t next_sample_ = 0;
+  std::vector<std::pair<uint32_t, uint32_t>> ranges_;  // film_ranges()
   uint32_t spp_per_launch_ = 1;
   RendererStats stats_;
 
@@ -85,19 +114,19 @@ class Renderer {
   // Each changes launch parameters (or reallocates the film) and clears the film; none rebuilds
   // the kernel. Arguments are validated by the caller (host/api), except the film size.
  public:
-  void set_camera(const SceneCamera& camera);
-  void set_max_depth(uint32_t max_depth);
-  void set_background(const glm::vec3& radiance);
-  void set_sun(const glm::vec3& direction, const glm::vec3& irradiance);  // kernel must have the sun
+  virtual void set_camera(const SceneCamera& camera);
+  virtual void set_max_depth(uint32_t max_depth);
+  virtual void set_background(const glm::vec3& radiance);
+  virtual void set_sun(const glm::vec3& direction, const glm::vec3& irradiance);  // kernel must have the sun
   // Angular radius of the sun in radians, [0, π/2): 0 is the delta sun.
-  void set_sun_angular_radius(double radians);
+  virtual void set_sun_angular_radius(double radians);
   // The environment map (null: none, escaped rays see `background`). Uploads the map; rebuilds
   // the kernel when its presence changes (CLPT_FEATURE_ENVIRONMENT). On failure nothing changes.
-  void set_environment(const Environment* env);
+  virtual void set_environment(const Environment* env);
   bool has_environment() const { return params_.env_width > 0; }
   // Strength (radiance multiplier), rotation about +Y (radians, light_env.cl gives the sense) and
   // CLPT_ENV_SAMPLING_*: launch parameters.
-  void set_environment_params(float strength, double rotation_radians, uint32_t sampling);
+  virtual void set_environment_params(float strength, double rotation_radians, uint32_t sampling);
   float environment_strength() const { return params_.env_strength; }
   double environment_rotation() const { return env_rotation_; }
   uint32_t environment_sampling() const { return params_.env_sampling; }
@@ -110,11 +139,12 @@ class Renderer {
   double sun_radius_ = 0.0;    // radians
   std::string env_name_;
   std::vector<std::string> env_warnings_;
+  uint64_t env_hash_ = 0;  // of the map's texels (settings_hash); 0 without a map
 
  public:
   // New film of width × height (1…32768 a side). On failure (e.g. out of device memory) the old
   // film, its size and its samples are kept.
-  void resize(uint32_t width, uint32_t height);
+  virtual void resize(uint32_t width, uint32_t height);
 };
 
 // The device camera for a scene camera and film size.

@@ -244,6 +244,148 @@ double rel_mse(const std::vector<float>& x, const std::vector<float>& ref) {
   return e / double(n);
 }
 
+
+// ---- Path tracing (issue #3): samples/s at 1920×1080, max depth 8, and time to a target error ----
+// Scenes: the Cornell box (built in) and DamagedHelmet under courtyard (its sun on). Samples/s for
+// the default settings (Sobol, energy compensation) and with each turned off. Time to relMSE 1e-2
+// and 1e-3 at 512²: against a converged render of the same scene by clpt itself (another seed,
+// `ref_spp` samples; its own noise, estimated from the error at low spp × n / ref_spp, is
+// subtracted); agreement with independent renderers is measured separately (`--only error`, the
+// reference tests). relMSE = mean over pixels and channels of (t − r)² / (r² + 0.01), the
+// brightest 0.1 % of reference pixels (sub-pixel sun glints) masked for the helmet.
+struct PtScene {
+  const char* name;
+  std::string path;  // "" = default scene
+  std::string hdri;  // "" = none
+};
+
+clpt_renderer pt_renderer(clpt_context ctx, clpt_scene s, uint32_t dev, const PtScene& sc, uint32_t w,
+                          uint32_t h, uint32_t depth, uint32_t seed, uint32_t flags) {
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = w;
+  rs.height = h;
+  rs.max_depth = depth;
+  rs.seed = seed;
+  rs.flags = flags;
+  clpt_renderer r = nullptr;
+  if (clpt_renderer_create(ctx, s, int32_t(dev), &rs, &r) != CLPT_OK) {
+    std::fprintf(stderr, "renderer failed: %s\n", clpt_context_last_error(ctx));
+    std::exit(1);
+  }
+  if (!sc.hdri.empty() && clpt_renderer_set_environment_map(r, sc.hdri.c_str()) != CLPT_OK) {
+    std::fprintf(stderr, "environment map failed: %s\n", clpt_renderer_last_error(r));
+    std::exit(1);
+  }
+  return r;
+}
+
+void pt_section(clpt_context ctx, uint32_t dev, const std::string& shared, double seconds, uint32_t ref_spp) {
+  std::vector<PtScene> scenes = {{"Cornell box", "", ""}};
+  const std::string helmet = shared + "/scenes/DamagedHelmet/DamagedHelmet.cam.gltf";
+  const std::string hdri = shared + "/scenes/HDRI/courtyard.hdr";  // tinyexr reads no DWAB (.exr)
+  if (exists(helmet) && exists(hdri)) scenes.push_back({"DamagedHelmet + courtyard.hdr", helmet, hdri});
+  else std::printf("(DamagedHelmet or courtyard.hdr not under %s: Cornell box only)\n", shared.c_str());
+
+  section("Path tracing: samples/s at 1920x1080, max depth 8");
+  std::printf("| scene | settings | Msamples/s | ratio to default | spp in the run |\n|---|---|---:|---:|---:|\n");
+  const struct {
+    const char* name;
+    uint32_t flags;
+  } settings[] = {{"default (Sobol, energy compensation)", CLPT_RENDER_ENERGY_COMPENSATION},
+                  {"independent sampler", CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_INDEPENDENT_SAMPLER},
+                  {"no energy compensation", 0u}};
+  for (const PtScene& sc : scenes) {
+    clpt_scene s = load(ctx, sc.path);
+    double base = 0.0;
+    for (const auto& st : settings) {
+      clpt_renderer r = pt_renderer(ctx, s, dev, sc, 1920, 1080, 8, 0, st.flags);
+      uint32_t spp = 0;
+      const double sps = samples_per_second(r, 1920, 1080, seconds, &spp);
+      if (base == 0.0) base = sps;
+      std::printf("| %s | %s | %.1f | %.2f | %u |\n", sc.name, st.name, sps / 1e6, sps / base, spp);
+      clpt_renderer_release(r);
+    }
+    clpt_scene_release(s);
+  }
+
+  section("Path tracing: time to relMSE 1e-2 and 1e-3 at 512x512 (max depth 8)");
+  std::printf("reference: the same scene by clpt, seed 1000, %u spp; its noise subtracted.\n\n", ref_spp);
+  std::printf("| scene | settings | spp | render s | relMSE (ref. noise subtracted) |\n|---|---|---:|---:|---:|\n");
+  std::vector<std::string> summary;
+  for (const PtScene& sc : scenes) {
+    clpt_scene s = load(ctx, sc.path);
+    const uint32_t w = 512, h = 512;
+    std::vector<float> ref(size_t(w) * h * 4);
+    {
+      clpt_renderer r = pt_renderer(ctx, s, dev, sc, w, h, 8, 1000, CLPT_RENDER_ENERGY_COMPENSATION);
+      clpt_renderer_render(r, ref_spp);
+      clpt_renderer_read_linear(r, ref.data(), ref.size());
+      clpt_renderer_release(r);
+    }
+    const size_t pixels = size_t(w) * h;
+    std::vector<float> lum(pixels);
+    for (size_t i = 0; i < pixels; ++i)
+      lum[i] = 0.2126f * ref[4 * i] + 0.7152f * ref[4 * i + 1] + 0.0722f * ref[4 * i + 2];
+    std::vector<float> sorted = lum;
+    std::sort(sorted.begin(), sorted.end());
+    const float cut = sc.path.empty() ? INFINITY : sorted[size_t(0.999 * double(pixels - 1))];
+    for (int k = 0; k < 2; ++k) {
+      const uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION | (k ? CLPT_RENDER_INDEPENDENT_SAMPLER : 0u);
+      clpt_renderer r = pt_renderer(ctx, s, dev, sc, w, h, 8, 0, flags);
+      clpt_renderer_render(r, 1);  // warm-up: kernel build, first launch, launch size
+      clpt_renderer_reset(r);
+      std::vector<float> img(pixels * 4);
+      double secs = 0.0, ref_noise = -1.0;
+      uint32_t total = 0;
+      double t_at[2] = {-1.0, -1.0};
+      double prev_e = 0.0, prev_t = 0.0;
+      for (uint32_t target = 1; target <= ref_spp / 4; target *= 2) {
+        auto t0 = Clock::now();
+        clpt_renderer_render(r, target - total);
+        secs += since(t0);
+        total = target;
+        clpt_renderer_read_linear(r, img.data(), img.size());
+        double e = 0.0;
+        size_t n = 0;
+        for (size_t i = 0; i < pixels; ++i) {
+          if (lum[i] > cut) continue;
+          for (int c = 0; c < 3; ++c) {
+            const double d = double(img[4 * i + c]) - ref[4 * i + c];
+            e += d * d / (double(ref[4 * i + c]) * ref[4 * i + c] + 1e-2);
+          }
+          n += 3;
+        }
+        e /= double(n);
+        // Error ≈ σ²/n + σ²/ref_spp: at 4 spp the reference's share is 4/ref_spp of the total.
+        if (ref_noise < 0.0 && total >= 4) ref_noise = e * double(total) / double(ref_spp);
+        const double corrected = e - std::max(0.0, ref_noise);
+        std::printf("| %s | %s | %u | %.3f | %.3e |\n", sc.name, k ? "independent" : "Sobol", total, secs, corrected);
+        const double targets[2] = {1e-2, 1e-3};
+        for (int j = 0; j < 2; ++j) {
+          if (t_at[j] < 0.0 && corrected <= targets[j] && total > 1) {
+            // Log-log interpolation between the two checkpoints around the target.
+            const double f = prev_e > corrected ? std::log(prev_e / targets[j]) / std::log(prev_e / corrected) : 1.0;
+            t_at[j] = std::exp(std::log(std::max(prev_t, 1e-9)) + f * (std::log(secs) - std::log(std::max(prev_t, 1e-9))));
+          }
+        }
+        prev_e = corrected;
+        prev_t = secs;
+        if (t_at[1] >= 0.0) break;
+      }
+      char line[256];
+      std::snprintf(line, sizeof(line), "| %s | %s | %s | %s |", sc.name, k ? "independent" : "Sobol",
+                    t_at[0] >= 0 ? (std::to_string(t_at[0]).substr(0, 6) + " s").c_str() : "not reached",
+                    t_at[1] >= 0 ? (std::to_string(t_at[1]).substr(0, 6) + " s").c_str() : "not reached");
+      summary.push_back(line);
+      clpt_renderer_release(r);
+    }
+    clpt_scene_release(s);
+  }
+  std::printf("\n| scene | sampler | time to relMSE 1e-2 | time to 1e-3 |\n|---|---|---:|---:|\n");
+  for (const std::string& l : summary) std::printf("%s\n", l.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -535,6 +677,8 @@ int main(int argc, char** argv) {
   }
 
   if (want("env")) env_section(ctx, dev, o.shared);
+  // Only on request: minutes on a CPU (a GPU does it in about a minute).
+  if (o.only == "pt") pt_section(ctx, dev, o.shared, o.seconds, di.type == CLPT_DEVICE_GPU ? 8192u : 256u);
 
   clpt_context_release(ctx);
   return 0;

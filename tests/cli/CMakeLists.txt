@@ -62,3 +62,20 @@ add_test(NAME cli.sigint_keeps_work
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint.sh ${CLPT_BIN} ${CLI_OUT}/sigint.png
                  ${CLPT_TEST_DEVICE})
 set_tests_properties(cli.sigint_keeps_work PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")
+
+# Several devices and partial renders (issue 9): the suite's device twice (two contexts), all
+# devices, split-and-merge byte for byte, merge errors.
+clpt_cli_test(multi_device EXIT 0 WRITES ${CLI_OUT}/multi.png REGEX "device [0-9]+ #2 .*spp .*launches"
+              ARGS render -o ${CLI_OUT}/multi.png --spp 8 --width 16 --height 16
+                   --device ${CLPT_TEST_DEVICE},${CLPT_TEST_DEVICE})
+clpt_cli_test(device_all EXIT 0 WRITES ${CLI_OUT}/all.png REGEX "rendered 4 spp"
+              ARGS render -o ${CLI_OUT}/all.png --spp 4 --width 16 --height 16 --device all)
+clpt_cli_test(merge_help EXIT 0 REGEX "disjoint sample ranges" ARGS merge --help)
+clpt_cli_test(merge_not_partial EXIT 1 REGEX "cornell_box.glb: not an OpenEXR file"
+              ARGS merge ${PROJECT_SOURCE_DIR}/tests/data/cornell_box.glb -o ${CLI_OUT}/x.png)
+clpt_cli_test(bad_sample_range EXIT 1 REGEX "--samples-to 4 must be above --samples-from 8"
+              ARGS render --samples-from 8 --samples-to 4 --partial ${CLI_OUT}/x.part.exr)
+add_test(NAME cli.partial_merge
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/partial_merge.sh ${CLPT_BIN} ${CLI_OUT}
+                 ${CLPT_TEST_DEVICE})
+set_tests_properties(cli.partial_merge PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")

@@ -76,6 +76,9 @@ for dev in nvidia cpu; do
     --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
 done
+# Path tracing at 1080p and time to a target error (issue #3): the GPU only (minutes on a CPU).
+"$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
+note ""; note "### clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt.md" >> "$summary"
 # The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
 tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"
 exit $rc

@@ -34,9 +34,10 @@ struct Film {
 
 Film render(clpt_scene scene, uint32_t w, uint32_t h, uint32_t spp, uint32_t seed,
             uint32_t samples_per_launch = 0, uint32_t max_depth = 16, float background = 0.0f,
-            std::vector<uint32_t> batches = {}) {
+            std::vector<uint32_t> batches = {}, uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION) {
   clpt_renderer_settings rs;
   clpt_renderer_settings_default(&rs);
+  rs.flags = flags;
   rs.width = w;
   rs.height = h;
   rs.seed = seed;
@@ -161,26 +162,12 @@ TEST(Render, MirrorSphereFurnace) {
   clpt_scene_release(s);
 }
 
-// relMSE against a converged render of the same scene falls as 1/spp: the log-log slope over
-// 4…256 spp is −1 ± 0.15 (DESIGN: error-vs-samples slopes). The reference uses another seed, so
-// its own noise (~1/8192 spp) is a floor well below the 256-spp error.
-TEST(Render, CornellBoxConvergesAsOneOverSpp) {
-  REQUIRE_DEVICE();
-  clpt_scene s = default_scene();
-  const uint32_t w = 40, h = 40;
-  Film ref = render(s, w, h, 8192, 1000);
-  std::vector<float> ref_mean = ref.mean();
-  std::vector<double> xs, ys;
-  for (uint32_t spp = 4; spp <= 256; spp *= 2) {
-    // Average the error over a few seeds so each point's estimate is itself precise.
-    double e = 0.0;
-    const int seeds = 4;
-    for (int k = 0; k < seeds; ++k) e += rel_mse(render(s, w, h, spp, 10 + k).mean(), ref_mean);
-    e /= seeds;
-    xs.push_back(std::log(double(spp)));
-    ys.push_back(std::log(e));
-    std::printf("spp %4u  relMSE %.4e\n", spp, e);
-  }
+// relMSE against a converged render of the same scene falls as 1/spp with independent samples:
+// the log-log slope over 4…256 spp is −1 ± 0.15 (DESIGN: error-vs-samples slopes). The
+// low-discrepancy sampler (the default) must do at least as well (slope ≤ −0.9: no bias floor) and
+// may do better (measured −1.16), with a lower error at 256 spp. The reference uses another seed,
+// so its own noise (~1/8192 spp) is a floor well below the 256-spp error.
+double log_log_slope(const std::vector<double>& xs, const std::vector<double>& ys) {
   double mx = std::accumulate(xs.begin(), xs.end(), 0.0) / xs.size();
   double my = std::accumulate(ys.begin(), ys.end(), 0.0) / ys.size();
   double sxy = 0.0, sxx = 0.0;
@@ -188,10 +175,40 @@ TEST(Render, CornellBoxConvergesAsOneOverSpp) {
     sxy += (xs[i] - mx) * (ys[i] - my);
     sxx += (xs[i] - mx) * (xs[i] - mx);
   }
-  double slope = sxy / sxx;
-  RecordProperty("slope", std::to_string(slope));
-  std::printf("log-log slope %.3f\n", slope);
-  EXPECT_NEAR(slope, -1.0, 0.15);
+  return sxy / sxx;
+}
+
+TEST(Render, CornellBoxConvergesAsOneOverSpp) {
+  REQUIRE_DEVICE();
+  clpt_scene s = default_scene();
+  const uint32_t w = 40, h = 40;
+  Film ref = render(s, w, h, 8192, 1000);
+  std::vector<float> ref_mean = ref.mean();
+  double slope[2] = {0, 0}, last[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION | (k ? CLPT_RENDER_INDEPENDENT_SAMPLER : 0u);
+    std::vector<double> xs, ys;
+    for (uint32_t spp = 4; spp <= 256; spp *= 2) {
+      // Average the error over a few seeds so each point's estimate is itself precise.
+      double e = 0.0;
+      const int seeds = 4;
+      for (int j = 0; j < seeds; ++j)
+        e += rel_mse(render(s, w, h, spp, 10 + j, 0, 16, 0.0f, {}, flags).mean(), ref_mean);
+      e /= seeds;
+      xs.push_back(std::log(double(spp)));
+      ys.push_back(std::log(e));
+      std::printf("%s spp %4u  relMSE %.4e\n", k ? "independent" : "sobol", spp, e);
+    }
+    slope[k] = log_log_slope(xs, ys);
+    last[k] = std::exp(ys.back());
+    std::printf("%s: log-log slope %.3f\n", k ? "independent" : "sobol", slope[k]);
+  }
+  RecordProperty("slope_sobol", std::to_string(slope[0]));
+  RecordProperty("slope_independent", std::to_string(slope[1]));
+  EXPECT_NEAR(slope[1], -1.0, 0.15) << "independent samples";
+  EXPECT_LE(slope[0], -0.9) << "the low-discrepancy sampler must not level off";
+  EXPECT_GE(slope[0], -1.6) << "implausibly fast: check the reference";
+  EXPECT_LT(last[0], last[1]) << "at 256 spp the low-discrepancy sampler must beat independent samples";
   clpt_scene_release(s);
 }
 

@@ -436,6 +436,83 @@ CLPT_API clpt_status clpt_renderer_save_with_aovs(clpt_renderer renderer, const 
  * halves over. Biases: host/film/error_estimate.h. */
 CLPT_API clpt_status clpt_renderer_estimate_error(clpt_renderer renderer, double* relmse);
 
+/* ---- Several devices and partial renders (host/api/api_multi.cpp) ----
+ * A sample is a pure function of (pixel, sample index, dimension) and the film holds sums, so
+ * sample ranges rendered on different devices or machines add up to the image of all of them.
+ * README.md, "Render farms and several devices", says what is bit-identical. */
+
+/* A renderer over several devices: one context, queue, program, scene copy and film per entry of
+ * device_indices (count >= 1; an index may repeat: the same device in two contexts), one host
+ * thread per device while rendering. Each render call deals its sample indices in batches of one
+ * launch, sized per device (launches of tens of ms on GPUs, ~0.25 s on CPUs, capped at the device's
+ * share of what is left) so fast and slow devices finish together; with settings->samples_per_launch
+ * set, every batch is that size. The handle works as one from clpt_renderer_create: render,
+ * cancel, reset, read, save (AOVs come from the first device), the error estimate, and the
+ * interactive setters (applied to every device; a failure on a later device leaves them
+ * disagreeing, and rendering fails with CLPT_ERROR_DEVICE until the change is made again).
+ * A device whose launch fails (CLPT_ERROR_DEVICE, ...) is dropped: its batch goes to the others, no
+ * sample is lost, and clpt_renderer_get_device_stats reports the message (naming the device);
+ * clpt_renderer_render fails only when every device has failed. Creation fails when any device
+ * fails to build or upload, the message naming it. */
+CLPT_API clpt_status clpt_renderer_create_multi(clpt_context ctx, clpt_scene scene,
+                                                const uint32_t* device_indices, uint32_t count,
+                                                const clpt_renderer_settings* settings,
+                                                clpt_renderer* out);
+
+typedef struct clpt_device_stats {
+  uint32_t device_index;      /* in the context's device list (0 for clpt_renderer_create's) */
+  int failed;                 /* 1: a launch failed; the device takes no more batches */
+  uint64_t samples;           /* samples per pixel in the film that this device rendered */
+  uint64_t samples_rendered;  /* samples per pixel it finished since the renderer was made */
+  uint64_t batches;           /* launches since the renderer was made */
+  double busy_seconds;        /* time in those launches; samples_rendered / busy_seconds is its rate */
+  char name[256];             /* "device 1 (NAME)", as in messages */
+  char error[1024];           /* the failure ("" if none), starting with name */
+} clpt_device_stats;
+
+/* Devices of a renderer: 1 for one from clpt_renderer_create, whose stats are its whole film. */
+CLPT_API clpt_status clpt_renderer_device_count(clpt_renderer renderer, uint32_t* count);
+CLPT_API clpt_status clpt_renderer_get_device_stats(clpt_renderer renderer, uint32_t device,
+                                                    clpt_device_stats* stats);
+
+/* The sample index the next clpt_renderer_render starts at (0 for a cleared film; each render
+ * advances it by its samples). Setting it keeps the film, so clpt_renderer_set_next_sample(r, I)
+ * then clpt_renderer_render(r, J - I) renders exactly the sample indices [I, J). Every setter that
+ * clears the film sets it back to 0. */
+CLPT_API clpt_status clpt_renderer_set_next_sample(clpt_renderer renderer, uint32_t index);
+CLPT_API clpt_status clpt_renderer_get_next_sample(clpt_renderer renderer, uint32_t* index);
+
+/* Writes the film as a partial render (host/film/partial.h: an EXR with float sums R, G, B, A, a
+ * uint32 "count" channel and string attributes naming the image: scene hash, settings hash, seed,
+ * depth, flags, sample range, samples per launch, device, clpt version). The sample range is
+ * [first, next sample) of the renders since the film was last cleared or the next sample set.
+ * scene: the scene the renderer was made from (its content hash goes into the file); scene_name:
+ * informational, e.g. the path (may be NULL). */
+CLPT_API clpt_status clpt_renderer_save_partial(clpt_renderer renderer, clpt_scene scene,
+                                                const char* scene_name, const char* path);
+
+typedef struct clpt_merge_result {
+  uint32_t width, height;
+  uint64_t samples;           /* samples per pixel of the merged image */
+  uint32_t sample_begin;      /* the smallest and one past the largest index in any part */
+  uint32_t sample_end;
+  uint32_t warning_count;     /* gaps (indices in no part) and differently named scenes */
+  uint32_t pad0;
+  char warnings[2048];        /* the warnings, one a line */
+} clpt_merge_result;
+
+/* Reads partial renders paths[0 … count−1], checks that they are parts of one image (same size,
+ * seed, depth, flags, scene and settings hashes, else CLPT_ERROR_INVALID_ARGUMENT naming the two
+ * files and the field) with disjoint sample ranges (an overlap is CLPT_ERROR_INVALID_ARGUMENT
+ * naming both files and the indices; a gap only a warning), adds them in the order of their first
+ * sample index and writes `output`: a name ending in ".part.exr" gets the merged partial render
+ * (merge further later); else .png / .exr / .pfm as clpt_renderer_save, settings->transparent
+ * replaced by the parts' CLPT_RENDER_TRANSPARENT flag. settings and result may be NULL. Errors
+ * go to clpt_context_last_error(ctx). */
+CLPT_API clpt_status clpt_partials_merge(clpt_context ctx, const char* const* paths, uint32_t count,
+                                         const char* output, const clpt_image_settings* settings,
+                                         clpt_merge_result* result);
+
 #ifdef __cplusplus
 }
 #endif
