@@ -65,8 +65,9 @@ note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests pa
 grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/logs/ctest-nvidia.log" | tee -a "$summary"
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
-for dev in nvidia cpu; do
-  "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/logs/bench-$dev.md" 2>&1
+# CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
+for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
+  timeout 240 "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/logs/bench-$dev.md" 2>&1
   note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
@@ -77,8 +78,20 @@ for dev in nvidia cpu; do
   note "render cornell-$dev.exr: exit $?"
 done
 # Path tracing at 1080p and time to a target error (issue #3): the GPU only (minutes on a CPU).
-"$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
+timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
 note ""; note "### clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt.md" >> "$summary"
+# Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
+# time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
+helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
+hdr=$shared/scenes/HDRI/courtyard.hdr
+if [ -f "$helmet" ] && [ -f "$hdr" ]; then
+  note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
+  for devs in nvidia cpu nvidia,cpu; do
+    timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
+      --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
+    note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
+  done
+fi
 # The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
 tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"
 exit $rc
