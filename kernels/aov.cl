@@ -74,7 +74,11 @@ __kernel void aov(__constant const RenderParams* params, __global const BvhNode*
     Sampler smp = sampler_start(params->seed, pixel, params->sample_begin + i, params->flags);
     const float jx = sampler_next(&smp);
     const float jy = sampler_next(&smp);
-    Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy);
+    /* As kernels/integrator.cl: the lens pair, then the first hit filter's seed. */
+    float2 u_lens = (float2)(0.0f);
+    if (camera_has_lens(&params->camera)) u_lens = sampler_next_2d(&smp);
+    else sampler_skip_2d(&smp);
+    Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
 #ifdef CLPT_HIT_FILTER
     HitFilter filter;
     filter.scene = &scene;

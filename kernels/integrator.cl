@@ -108,7 +108,11 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
   Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
   float jx = sampler_next(&smp);
   float jy = sampler_next(&smp);
-  Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy);
+  /* The lens pair (dimensions 2, 3) is drawn only for a thin-lens camera, skipped otherwise. */
+  float2 u_lens = (float2)(0.0f);
+  if (camera_has_lens(&params->camera)) u_lens = sampler_next_2d(&smp);
+  else sampler_skip_2d(&smp);
+  Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
   RayCone cone = camera_cone(&params->camera, params->height);
 #ifdef CLPT_HIT_FILTER
   HitFilter filter;

@@ -386,6 +386,8 @@ clpt_camera to_api(const clpt::SceneCamera& c) {
                                                                  : CLPT_PROJECTION_PERSPECTIVE;
   out.yfov = c.yfov;
   out.ymag = c.ymag;
+  out.lens_radius = c.lens_radius;
+  out.focus_distance = c.focus_distance;
   return out;
 }
 
@@ -401,6 +403,12 @@ clpt::SceneCamera from_api(const clpt_camera& c) {
   CLPT_REQUIRE(glm::length(side) > 1e-6f * std::max(glm::length(up), 1e-30f),
                "camera up vector is zero or parallel to forward");
   clpt::SceneCamera out;
+  CLPT_REQUIRE(std::isfinite(c.lens_radius) && c.lens_radius >= 0.0f,
+               "camera lens_radius must be finite and >= 0");
+  CLPT_REQUIRE(c.lens_radius == 0.0f || (std::isfinite(c.focus_distance) && c.focus_distance > 0.0f),
+               "camera focus_distance must be finite and > 0 when lens_radius > 0");
+  out.lens_radius = c.lens_radius;
+  out.focus_distance = c.lens_radius > 0.0f ? c.focus_distance : 0.0f;
   out.position = vec3_of(c.position);
   out.forward = f;
   out.up = glm::normalize(glm::cross(glm::normalize(side), f));
@@ -431,6 +439,13 @@ clpt_status clpt_scene_get_camera(clpt_scene scene, uint32_t index, clpt_camera*
   const clpt::Scene& s = scene->scene;
   *camera = to_api(s.cameras.empty() ? s.camera : s.cameras[index]);
   return CLPT_OK;
+}
+
+const char* clpt_scene_camera_name(clpt_scene scene, uint32_t index) {
+  if (!scene) return nullptr;
+  const clpt::Scene& s = scene->scene;
+  if (s.cameras.empty()) return index == 0 ? s.camera.name.c_str() : nullptr;
+  return index < s.cameras.size() ? s.cameras[index].name.c_str() : nullptr;
 }
 
 clpt_status clpt_renderer_get_camera(clpt_renderer r, clpt_camera* camera) {

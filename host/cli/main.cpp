@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -77,6 +78,11 @@ const char* kRenderHelp =
     "                       (x/(1+x)), aces (Narkowicz's 2015 fit of the ACES RRT+ODT), agx (Troy\n"
     "                       Sobotka's AgX, base look)\n"
     "  --background R,G,B   constant environment radiance (default 0,0,0)\n"
+    "  --camera C           the scene's camera by index (0 = the first, in scene-graph order) or name\n"
+    "                       (default 0); `clpt info SCENE` lists them\n"
+    "  --aperture R         thin-lens depth of field: lens radius in scene units (default 0: pinhole)\n"
+    "  --focus-distance D   distance of the plane in focus along the view direction (default: to the\n"
+    "                       centre of the scene's bounds)\n"
     "  --hdri FILE          equirectangular environment map (.hdr or .exr) lighting the scene and\n"
     "                       seen by escaping rays in place of the background; image centre along +X,\n"
     "                       u = 0.75 along +Z, top row along +Y (as Cycles)\n"
@@ -191,6 +197,15 @@ int info_scene(const std::string& path, bool allow_outside) {
               mem.texture_count, mem.image_count, si.emissive_triangle_count);
   std::printf("  cameras    %u%s, sun %s\n", mem.camera_count, si.has_camera ? "" : " (default camera used)",
               si.has_sun ? "yes" : "no");
+  for (uint32_t i = 0; i < clpt_scene_camera_count(c.scene); ++i) {
+    clpt_camera cam;
+    clpt_scene_get_camera(c.scene, i, &cam);
+    if (cam.projection == CLPT_PROJECTION_ORTHOGRAPHIC)
+      std::printf("    camera %u '%s': orthographic, ymag %g\n", i, clpt_scene_camera_name(c.scene, i), cam.ymag);
+    else
+      std::printf("    camera %u '%s': perspective, yfov %.2f deg\n", i, clpt_scene_camera_name(c.scene, i),
+                  cam.yfov * 57.29577951308232);
+  }
   std::printf("  bounds     (%g, %g, %g) – (%g, %g, %g)\n", si.bounds_min[0], si.bounds_min[1],
               si.bounds_min[2], si.bounds_max[0], si.bounds_max[1], si.bounds_max[2]);
   std::printf("  features  ");
@@ -262,7 +277,8 @@ int cmd_render(int argc, char** argv) {
   bool have_spp = false;
   double time_limit = 0.0, target_error = 0.0;  // 0: no limit
   uint32_t aovs = 0;
-  std::string hdri;
+  std::string hdri, camera_spec;
+  float aperture = 0.0f, focus_distance = 0.0f;
   clpt_environment env;
   clpt_environment_default(&env);
   float sun_angle = 0.0f;
@@ -350,6 +366,14 @@ int cmd_render(int argc, char** argv) {
     } else if (a == "--tonemap") {
       if (!value(&v) || clpt_tonemap_from_name(v.c_str(), &is.tonemap) != CLPT_OK)
         return error("render: --tonemap needs linear, reinhard, aces or agx");
+    } else if (a == "--camera") {
+      if (!value(&camera_spec) || camera_spec.empty()) return error("render: --camera needs an index or a name");
+    } else if (a == "--aperture") {
+      if (!value(&v) || !parse_float(v, &aperture) || !(aperture >= 0.0f))
+        return error("render: --aperture needs a lens radius >= 0");
+    } else if (a == "--focus-distance") {
+      if (!value(&v) || !parse_float(v, &focus_distance) || !(focus_distance > 0.0f))
+        return error("render: --focus-distance needs a distance > 0");
     } else if (a == "--hdri") {
       if (!value(&hdri) || hdri.empty()) return error("render: --hdri needs a file (.hdr or .exr)");
     } else if (a == "--hdri-strength") {
@@ -434,6 +458,45 @@ int cmd_render(int argc, char** argv) {
            ? clpt_renderer_create_multi(c.ctx, c.scene, devices.data(), uint32_t(devices.size()), &rs, &c.renderer)
            : clpt_renderer_create(c.ctx, c.scene, static_cast<int32_t>(device_index), &rs, &c.renderer);
   if (st != CLPT_OK) return error(clpt_context_last_error(c.ctx));
+  if (!camera_spec.empty() || aperture > 0.0f) {
+    const uint32_t ncam = clpt_scene_camera_count(c.scene);
+    uint32_t index = 0;
+    if (!camera_spec.empty()) {
+      uint32_t by_index = 0;
+      const bool numeric = parse_uint(camera_spec, 0, 0xffffffffu, &by_index);
+      index = ncam;
+      for (uint32_t i = 0; i < ncam && index == ncam; ++i)
+        if (numeric ? i == by_index : camera_spec == clpt_scene_camera_name(c.scene, i)) index = i;
+      if (index == ncam) {
+        std::string names;
+        for (uint32_t i = 0; i < ncam; ++i)
+          names += (i ? ", " : "") + std::to_string(i) + " '" + clpt_scene_camera_name(c.scene, i) + "'";
+        return error("render: --camera " + camera_spec + ": the scene has no such camera (" + names + ")");
+      }
+    }
+    clpt_camera cam;
+    clpt_scene_get_camera(c.scene, index, &cam);
+    if (aperture > 0.0f) {
+      if (cam.projection != CLPT_PROJECTION_PERSPECTIVE)
+        return error("render: --aperture needs a perspective camera");
+      float fd = focus_distance;
+      if (!(fd > 0.0f)) {
+        // Default focus: the centre of the scene's bounds, measured along the view direction.
+        clpt_scene_info si;
+        clpt_scene_get_info(c.scene, &si);
+        float along = 0.0f, len = 0.0f;
+        for (int k = 0; k < 3; ++k) {
+          along += (0.5f * (si.bounds_min[k] + si.bounds_max[k]) - cam.position[k]) * cam.forward[k];
+          len += cam.forward[k] * cam.forward[k];
+        }
+        fd = along / std::sqrt(len);
+        if (!(fd > 0.0f)) return error("render: --aperture: the scene is behind the camera; give --focus-distance");
+      }
+      cam.lens_radius = aperture;
+      cam.focus_distance = fd;
+    }
+    if (clpt_renderer_set_camera(c.renderer, &cam) != CLPT_OK) return error(clpt_renderer_last_error(c.renderer));
+  }
   if (!hdri.empty() && (clpt_renderer_set_environment_map(c.renderer, hdri.c_str()) != CLPT_OK ||
                         clpt_renderer_set_environment(c.renderer, &env) != CLPT_OK))
     return error(clpt_renderer_last_error(c.renderer));

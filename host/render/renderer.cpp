@@ -38,8 +38,10 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
   glm::vec3 forward = glm::normalize(c.forward);
   glm::vec3 right = glm::normalize(glm::cross(forward, c.up));
   glm::vec3 up = glm::cross(right, forward);
-  cam.position = f4(c.position);
-  cam.forward = f4(forward);
+  // Thin lens in the spare w components (layout.h): position.w = lens radius, forward.w = focus distance.
+  const bool lens = c.projection == Projection::Perspective && c.lens_radius > 0.0f && c.focus_distance > 0.0f;
+  cam.position = f4(c.position, lens ? c.lens_radius : 0.0f);
+  cam.forward = f4(forward, lens ? c.focus_distance : 0.0f);
   cam.right = f4(right);
   cam.up = f4(up);
   cam.aspect = static_cast<float>(width) / static_cast<float>(height);

@@ -145,6 +145,7 @@ SceneCamera convert_camera(const Context& ctx, int camera_index, int node,
   const std::string what = describe("camera", camera_index, src.name);
 
   SceneCamera cam;
+  cam.name = !src.name.empty() ? src.name : ctx.model.nodes[size_t(node)].name;
   // glTF cameras look down local −Z with +Y up. Normalising and re-orthogonalising removes scale
   // (and the shear a non-uniformly scaled parent may add).
   const glm::dvec3 position(world * glm::dvec4(0.0, 0.0, 0.0, 1.0));

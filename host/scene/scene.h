@@ -79,6 +79,11 @@ struct SceneCamera {
   float yfov = 0.8f;         // radians (perspective)
   float ymag = 1.0f;         // half height of the view volume (orthographic)
   float aspect_ratio = 0.0f; // from the file; 0 = unspecified. The renderer uses the film's aspect.
+  // Thin lens (perspective only; not in glTF, set by the user): lens radius and the distance of the
+  // plane in focus along `forward`, scene units. lens_radius 0 = pinhole.
+  float lens_radius = 0.0f;
+  float focus_distance = 0.0f;
+  std::string name;          // the glTF camera's name, else its node's ("" if neither has one)
 };
 
 struct SceneSun {

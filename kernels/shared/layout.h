@@ -244,10 +244,10 @@ CLPT_CHECK_OFFSET(PunctualLight, alias, 60);
  * and one float array holding the marginal CDF over rows (env_height + 1 values) followed by one
  * conditional CDF per row (env_width + 1 values each). */
 
-/* Pinhole (or orthographic) camera. Directions are unit vectors in world space. */
+/* Pinhole, thin-lens or orthographic camera. Directions are unit vectors in world space. */
 typedef struct Camera {
-  clpt_float4 position; /* 16 bytes */
-  clpt_float4 forward;  /* 16 bytes */
+  clpt_float4 position; /* 16 bytes: w: thin-lens radius (0 = pinhole) */
+  clpt_float4 forward;  /* 16 bytes: w: distance of the plane in focus along forward (thin lens) */
   clpt_float4 right;    /* 16 bytes */
   clpt_float4 up;       /* 16 bytes */
   clpt_float tan_half_fov_y; /* 4 bytes: perspective: tan(yfov/2); orthographic: ymag */

@@ -247,13 +247,18 @@ typedef struct clpt_camera {
   clpt_projection projection;
   float yfov;                 /* vertical field of view, radians, in (0, pi) (perspective) */
   float ymag;                 /* half the height of the view volume, > 0 (orthographic) */
-} clpt_camera;                /* the film's aspect ratio is always the film's width / height */
+  float lens_radius;          /* thin lens (perspective): aperture radius in scene units; 0 = pinhole */
+  float focus_distance;       /* thin lens: distance of the plane in focus along forward, > 0 */
+} clpt_camera;                /* the film's aspect ratio is always the film's width / height (a
+                                 glTF aspectRatio is not used: the image size decides) */
 
 /* The scene's cameras: every camera node of the glTF file in scene-graph pre-order (children in
  * file order), or, when the file has none, one camera clpt made to frame the scene. Camera 0 is the
  * one a new renderer starts with. */
 CLPT_API uint32_t clpt_scene_camera_count(clpt_scene scene);
 CLPT_API clpt_status clpt_scene_get_camera(clpt_scene scene, uint32_t index, clpt_camera* camera);
+/* The glTF name of camera `index` (the camera's, else its node's; "" when neither has one). */
+CLPT_API const char* clpt_scene_camera_name(clpt_scene scene, uint32_t index);
 
 /* ---- Interactive changes ----
  * The functions below change what a renderer renders without rebuilding its kernel: they are launch
