@@ -391,8 +391,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     ray = spawn_ray(sh.position, ng, bs.wi, INFINITY);
   }
 
-  /* A non-finite sample would poison the pixel's sum forever: drop it (counted as black). */
-  if (!all_finite(radiance)) radiance = (float3)(0.0f);
+  /* A non-finite sample is dropped by the kernel (below), which counts it. */
   return (float4)(radiance, alpha);
 }
 
@@ -406,7 +405,7 @@ __kernel void render(__constant const RenderParams* params, __global const BvhNo
                      __global const uint* texels, __global const EmissiveTriangle* emitters,
                      __global const PunctualLight* punctual, __global const float4* env_texels,
                      __global const float* env_cdf, __global float4* film_sum,
-                     __global uint* film_count) {
+                     __global uint* film_count, __global uint* nonfinite_count) {
   uint px = (uint)get_global_id(0);
   uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
@@ -427,9 +426,19 @@ __kernel void render(__constant const RenderParams* params, __global const BvhNo
   lights.punctual = punctual;
   lights.env = env_light(params, env_texels, env_cdf);
   float4 sum = (float4)(0.0f);
-  for (uint i = 0; i < params->sample_count; ++i)
-    sum += trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i);
+  uint nonfinite = 0u;
+  for (uint i = 0; i < params->sample_count; ++i) {
+    float4 v = trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i);
+    /* A non-finite sample would poison the pixel's sum forever: it is dropped (counted as black,
+     * alpha kept) and counted, so the stats and the test suite see every one. */
+    if (!all_finite(xyz(v))) {
+      v = (float4)(0.0f, 0.0f, 0.0f, isfinite(v.w) ? v.w : 0.0f);
+      ++nonfinite;
+    }
+    sum += v;
+  }
   uint pixel = py * params->width + px;
   film_sum[pixel] += sum;
   film_count[pixel] += params->sample_count;
+  if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
 }

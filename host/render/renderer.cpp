@@ -105,6 +105,7 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   size_t pixels = static_cast<size_t>(config.width) * config.height;
   film_sum_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, pixels * sizeof(clpt_float4), nullptr, "film sums");
   film_count_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, pixels * sizeof(uint32_t), nullptr, "film counts");
+  nonfinite_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, sizeof(uint32_t), nullptr, "non-finite sample counter");
   params_buf_ = DeviceBuffer(ctx, CL_MEM_READ_ONLY, sizeof(RenderParams), nullptr, "render parameters");
   reset();  // clears the film; also forces the lazy allocations now, so OOM shows up here
   check_cl(clFinish(queue_->queue()), "clFinish", "uploading the scene");
@@ -174,6 +175,10 @@ void Renderer::reset() {
   check_cl(clEnqueueFillBuffer(queue_->queue(), film_count_.get(), &zero, sizeof(zero), 0,
                                film_count_.bytes(), 0, nullptr, nullptr),
            "clEnqueueFillBuffer", "clearing the film counts");
+  check_cl(clEnqueueFillBuffer(queue_->queue(), nonfinite_.get(), &zero, sizeof(zero), 0, sizeof(zero), 0,
+                               nullptr, nullptr),
+           "clEnqueueFillBuffer", "clearing the non-finite sample counter");
+  stats_.nonfinite_samples = 0;
   samples_ = 0;
   next_sample_ = 0;
   ranges_.clear();
@@ -192,7 +197,7 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   normals_.get(), tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(),
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
                   emitters_.get(), punctual_.get(), env_texels_.get(), env_cdf_.get(),
-                  film_sum_.get(), film_count_.get());
+                  film_sum_.get(), film_count_.get(), nonfinite_.get());
   size_t global[2] = {config_.width, rows};
   check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
@@ -206,8 +211,18 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
                                           std::to_string(samples) + " reach 2^32 - 1");
   }
   uint32_t done = 0;
+  // The kernel's count of dropped non-finite samples, read once a call (4 bytes).
+  auto read_nonfinite = [&] {
+    uint32_t n = 0;
+    check_cl(clEnqueueReadBuffer(queue_->queue(), nonfinite_.get(), CL_TRUE, 0, sizeof(n), &n, 0, nullptr, nullptr),
+             "clEnqueueReadBuffer", "reading the non-finite sample counter");
+    stats_.nonfinite_samples = n;
+  };
   while (done < samples) {
-    if (cancel.load()) return false;
+    if (cancel.load()) {
+      read_nonfinite();
+      return false;
+    }
     uint32_t n = std::min(spp_per_launch_, samples - done);
     auto t0 = Clock::now();
     launch(next_sample_, n, 0, config_.height);
@@ -228,6 +243,7 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
       spp_per_launch_ = static_cast<uint32_t>(std::clamp(want, 1.0, 2.0 * n));
     }
   }
+  read_nonfinite();
   return true;
 }
 
@@ -355,6 +371,9 @@ void Renderer::resize(uint32_t width, uint32_t height) {
   check_cl(clEnqueueFillBuffer(queue_->queue(), count.get(), &zero, sizeof(zero), 0, count.bytes(),
                                0, nullptr, nullptr),
            "clEnqueueFillBuffer", "clearing the resized film counts");
+  check_cl(clEnqueueFillBuffer(queue_->queue(), nonfinite_.get(), &zero, sizeof(zero), 0, sizeof(zero), 0,
+                               nullptr, nullptr),
+           "clEnqueueFillBuffer", "clearing the non-finite sample counter");
   check_cl(clFinish(queue_->queue()), "clFinish", "allocating the resized film");
   const size_t old_pixels = static_cast<size_t>(config_.width) * config_.height;
   film_sum_ = std::move(sum);
@@ -365,6 +384,7 @@ void Renderer::resize(uint32_t width, uint32_t height) {
   params_.height = height;
   params_.camera.aspect = static_cast<float>(width) / static_cast<float>(height);
   stats_.bytes_film = film_sum_.bytes() + film_count_.bytes();
+  stats_.nonfinite_samples = 0;
   samples_ = 0;
   next_sample_ = 0;
   ranges_.clear();

@@ -35,6 +35,9 @@ struct RendererStats {
   uint64_t bytes_textures = 0;  // texels (all mip levels) and texture descriptors; not in shading
   std::string build_options;
   uint64_t launches = 0;  // kernel launches of render() so far
+  // Samples whose radiance came out NaN or Inf, dropped (as black) by the kernel, since the film
+  // was last cleared. Zero in every test: tests/unit/test_render.cpp and the stress suite assert it.
+  uint64_t nonfinite_samples = 0;
 };
 
 // The functions marked virtual are those MultiRenderer (host/render/multi_renderer.h) overrides to
@@ -104,6 +107,7 @@ class Renderer {
   uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
   uint32_t bvh_depth_ = 0;
   DeviceBuffer film_sum_, film_count_;
+  DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;
   uint32_t next_sample_ = 0;
   std::vector<std::pair<uint32_t, uint32_t>> ranges_;  // film_ranges()

@@ -622,8 +622,46 @@ class Builder {
       }
       scene_.bounds_min = lo;
       scene_.bounds_max = hi;
+      warn_precision();
     }
     if (!scene_.has_camera) scene_.camera = default_camera(scene_.bounds_min, scene_.bounds_max);
+  }
+
+  // float32 limits (measured by the stress suite, tests/bench/RESULTS.md "Scale and precision"):
+  // spawned rays start ~256 ulps of the hit point's coordinates off the surface (1/65536 below
+  // 1/32), so detail smaller than ~2000 ulps of the largest coordinate — or than ~1.5e-3 units near
+  // the origin — renders visibly wrong (light leaks through thin gaps, contact shadows shift). Fine
+  // detail is judged by the 5th percentile of edge lengths over (a sample of) the triangles.
+  void warn_precision() {
+    const size_t n = scene_.triangles.size();
+    if (n == 0) return;
+    const size_t step = std::max<size_t>(1, n / 4096);
+    std::vector<float> edges;
+    for (size_t i = 0; i < n; i += step) {
+      const glm::uvec3& t = scene_.triangles[i];
+      const glm::vec3 a = scene_.positions[t.x], b = scene_.positions[t.y], c = scene_.positions[t.z];
+      edges.push_back(std::min(glm::length(b - a), std::min(glm::length(c - b), glm::length(a - c))));
+    }
+    std::nth_element(edges.begin(), edges.begin() + edges.size() / 20, edges.end());
+    const float detail = edges[edges.size() / 20];
+    const glm::vec3 m = glm::max(glm::abs(scene_.bounds_min), glm::abs(scene_.bounds_max));
+    const float coord = std::max(m.x, std::max(m.y, m.z));
+    const float ulp = coord * 1.1920929e-7f;  // spacing of floats near the largest coordinate
+    char buf[320];
+    if (detail > 0.0f && detail < 2000.0f * ulp) {
+      std::snprintf(buf, sizeof(buf),
+                    "coordinates reach %.3g while fine detail is ~%.3g across: float32 resolves %.3g there "
+                    "(%.0f ulps per detail; below ~2000 light can leak and shadows shift) - move the scene "
+                    "nearer the origin",
+                    double(coord), double(detail), double(ulp), double(detail / ulp));
+      scene_.warnings.push_back(buf);
+    } else if (detail > 0.0f && detail < 1.5e-3f && coord < 1.0f / 32.0f) {
+      std::snprintf(buf, sizeof(buf),
+                    "the scene is tiny (coordinates below %.3g, detail ~%.3g): ray offsets near the origin "
+                    "(1.5e-5) are a visible share of it - scale the scene up (e.g. to metres)",
+                    double(coord), double(detail));
+      scene_.warnings.push_back(buf);
+    }
   }
 
   const Context& ctx_;

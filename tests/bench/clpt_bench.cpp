@@ -386,6 +386,111 @@ void pt_section(clpt_context ctx, uint32_t dev, const std::string& shared, doubl
   for (const std::string& l : summary) std::printf("%s\n", l.c_str());
 }
 
+
+// ---- Light transport options (issue #5): relMSE against time, each option on and off ----
+// Against the independent references of ../shared/references (256², 64 bounces = max depth 65):
+// the Cornell box vs Mitsuba 3 (Lambert; the glTF BRDF at roughness 1 differs from Lambert by
+// −0.9/−0.5/+0.4 % per channel, a floor near 3e-4) and DamagedHelmet under courtyard vs Cycles
+// (Principled BSDF; the brightest 0.1 % of reference pixels masked; the map read from its .hdr copy
+// since tinyexr reads no DWAB). Times are render seconds (kernel build excluded), progressive
+// doubling of spp; the time to a target is interpolated log-log between checkpoints.
+void options_section(clpt_context ctx, uint32_t dev, const std::string& shared, double max_seconds) {
+  struct Case {
+    const char* name;
+    std::string scene, hdri, ref;
+  };
+  std::vector<Case> cases = {
+      {"Cornell box vs Mitsuba", "", "", shared + "/references/CornellBox/mitsuba_16384spp.exr"},
+      {"DamagedHelmet + courtyard vs Cycles", shared + "/scenes/DamagedHelmet/DamagedHelmet.cam.gltf",
+       shared + "/scenes/HDRI/courtyard.hdr", shared + "/references/DamagedHelmet/cycles_hdri-courtyard_2048spp.exr"}};
+  struct Option {
+    const char* name;
+    uint32_t flags;
+    int uniform_env;
+  };
+  const Option options[] = {{"default (Sobol, compensation, env importance)", CLPT_RENDER_ENERGY_COMPENSATION, 0},
+                            {"independent sampler", CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_INDEPENDENT_SAMPLER, 0},
+                            {"no energy compensation", 0u, 0},
+                            {"uniform env sampling", CLPT_RENDER_ENERGY_COMPENSATION, 1}};
+  section("Light transport options: relMSE against time vs independent references, 256x256, max depth 65");
+  std::vector<std::string> summary;
+  for (const Case& c : cases) {
+    if (!exists(c.ref) || (!c.scene.empty() && !exists(c.scene)) || (!c.hdri.empty() && !exists(c.hdri))) {
+      std::printf("%s: skipped (files not under %s)\n", c.name, shared.c_str());
+      continue;
+    }
+    const clpt::Image ref = clpt::load_exr(c.ref);
+    const size_t pixels = size_t(ref.width) * ref.height;
+    std::vector<float> lum(pixels);
+    for (size_t i = 0; i < pixels; ++i)
+      lum[i] = 0.2126f * ref.rgba[4 * i] + 0.7152f * ref.rgba[4 * i + 1] + 0.0722f * ref.rgba[4 * i + 2];
+    std::vector<float> sorted = lum;
+    std::sort(sorted.begin(), sorted.end());
+    const float cut = c.scene.empty() ? INFINITY : sorted[size_t(0.999 * double(pixels - 1))];
+    clpt_scene s = load(ctx, c.scene);
+    std::printf("\n%s\n\n| option | spp | render s | relMSE |\n|---|---:|---:|---:|\n", c.name);
+    for (const Option& op : options) {
+      if (op.uniform_env && c.hdri.empty()) continue;
+      PtScene sc{c.name, c.scene, c.hdri};
+      clpt_renderer r = pt_renderer(ctx, s, dev, sc, ref.width, ref.height, 65, 1, op.flags);
+      if (!c.hdri.empty()) {
+        clpt_environment env;
+        clpt_environment_default(&env);
+        env.uniform_sampling = op.uniform_env;
+        clpt_renderer_set_environment(r, &env);
+      }
+      clpt_renderer_render(r, 1);  // warm-up
+      clpt_renderer_reset(r);
+      std::vector<float> img(pixels * 4);
+      double secs = 0.0, prev_e = 0.0, prev_t = 0.0, t_at[2] = {-1.0, -1.0}, last_e = 0.0;
+      uint32_t total = 0;
+      for (uint32_t target = 1; target <= 4096 && secs < max_seconds; target *= 2) {
+        auto t0 = Clock::now();
+        clpt_renderer_render(r, target - total);
+        secs += since(t0);
+        total = target;
+        clpt_renderer_read_linear(r, img.data(), img.size());
+        double e = 0.0;
+        size_t n = 0;
+        for (size_t i = 0; i < pixels; ++i) {
+          if (lum[i] > cut) continue;
+          for (int k = 0; k < 3; ++k) {
+            const double d = double(img[4 * i + k]) - ref.rgba[4 * i + k];
+            e += d * d / (double(ref.rgba[4 * i + k]) * ref.rgba[4 * i + k] + 1e-2);
+          }
+          n += 3;
+        }
+        e /= double(n);
+        last_e = e;
+        std::printf("| %s | %u | %.2f | %.3e |\n", op.name, total, secs, e);
+        const double targets[2] = {1e-2, 1e-3};
+        for (int j = 0; j < 2; ++j)
+          if (t_at[j] < 0.0 && e <= targets[j] && total > 1) {
+            const double f = prev_e > e ? std::log(prev_e / targets[j]) / std::log(prev_e / e) : 1.0;
+            t_at[j] = std::exp(std::log(prev_t) + f * (std::log(secs) - std::log(prev_t)));
+          }
+        prev_e = e;
+        prev_t = secs;
+        if (t_at[1] >= 0.0) break;
+      }
+      char line[320];
+      auto fmt_t = [&](double t) {
+        char b[64];
+        if (t >= 0.0) std::snprintf(b, sizeof(b), "%.2f s", t);
+        else std::snprintf(b, sizeof(b), "not reached (%.1e at %u spp)", last_e, total);
+        return std::string(b);
+      };
+      std::snprintf(line, sizeof(line), "| %s | %s | %s | %s |", c.name, op.name, fmt_t(t_at[0]).c_str(),
+                    fmt_t(t_at[1]).c_str());
+      summary.push_back(line);
+      clpt_renderer_release(r);
+    }
+    clpt_scene_release(s);
+  }
+  std::printf("\n| scene | option | time to relMSE 1e-2 | time to 1e-3 |\n|---|---|---:|---:|\n");
+  for (const std::string& l : summary) std::printf("%s\n", l.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -678,6 +783,7 @@ int main(int argc, char** argv) {
 
   if (want("env")) env_section(ctx, dev, o.shared);
   // Only on request: minutes on a CPU (a GPU does it in about a minute).
+  if (o.only == "options") options_section(ctx, dev, o.shared, 20.0 * o.seconds);
   if (o.only == "pt") pt_section(ctx, dev, o.shared, o.seconds, di.type == CLPT_DEVICE_GPU ? 8192u : 256u);
 
   clpt_context_release(ctx);

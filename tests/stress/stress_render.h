@@ -36,6 +36,7 @@ struct Film {
   size_t non_finite = 0;        // film values that are NaN or ±Inf
   size_t negative = 0;          // radiance or alpha sums below 0
   size_t wrong_counts = 0;      // pixels whose sample count is not spp
+  uint64_t dropped = 0;         // samples the kernel dropped as NaN/Inf (clpt_render_stats)
   double seconds = 0.0;         // device time of the render (clpt_render_stats)
   std::vector<float> mean() const {
     std::vector<float> m(sums.size());
@@ -48,7 +49,9 @@ struct Film {
       if (i % 4 != 3) s += sums[i];
     return sums.empty() ? 0.0 : s / (3.0 * double(width) * height * spp);
   }
-  bool clean() const { return error.empty() && non_finite == 0 && negative == 0 && wrong_counts == 0; }
+  bool clean() const {
+    return error.empty() && non_finite == 0 && negative == 0 && wrong_counts == 0 && dropped == 0;
+  }
 };
 
 // Loads `json` and renders spp samples per pixel; film statistics filled in. Every film value is
@@ -89,7 +92,10 @@ inline Film render_json(const std::string& json, const std::string& name, uint32
     }
     for (uint32_t c : f.counts) f.wrong_counts += c != spp;
     clpt_render_stats st;
-    if (clpt_renderer_get_stats(r, &st) == CLPT_OK) f.seconds = st.render_seconds;
+    if (clpt_renderer_get_stats(r, &st) == CLPT_OK) {
+      f.seconds = st.render_seconds;
+      f.dropped = st.nonfinite_samples;
+    }
     totals().paths += uint64_t(w) * h * spp;
   }
   clpt_renderer_release(r);

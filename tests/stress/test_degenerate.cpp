@@ -196,7 +196,8 @@ TEST(Degenerate, ScenesRenderCleanly) {
     std::string film = f.clean() ? "clean" : (f.error.empty() ? "" : f.error) + " non-finite " +
                                                  std::to_string(f.non_finite) + " negative " +
                                                  std::to_string(f.negative) + " bad counts " +
-                                                 std::to_string(f.wrong_counts);
+                                                 std::to_string(f.wrong_counts) + " dropped NaN/Inf samples " +
+                                                 std::to_string(f.dropped);
     EXPECT_TRUE(f.clean()) << c.name << ": " << film;
     if (c.lit) {
       EXPECT_GT(f.mean_radiance(), 1e-3) << c.name << ": light must reach the camera";

@@ -170,3 +170,21 @@ TEST(BadInputs, UnsupportedUsedExtensionsWarnOnce) {
 }
 
 }  // namespace
+
+namespace {
+
+// Beyond float32: a 2-unit quad 10 km from the origin (ulp 1e-3 there: 2000 ulps = 2 units) and
+// one a million units away warn at load time; the same quad at the origin does not.
+TEST(BadInputs, Float32PrecisionLimitsWarnAtLoad) {
+  for (double offset : {0.0, 1e4, 1e6}) {
+    nlohmann::json doc = nlohmann::json::parse(read_text(kBad / "valid.gltf.txt"));
+    doc["nodes"][0]["translation"] = {offset, 0.0, 0.0};
+    const std::string js = doc.dump();
+    const clpt::Scene s = clpt::load_gltf_memory(js.data(), js.size(), "", "far.gltf");
+    bool warned = false;
+    for (const std::string& w : s.warnings) warned = warned || w.find("float32 resolves") != std::string::npos;
+    EXPECT_EQ(warned, offset >= 1e4) << "offset " << offset;
+  }
+}
+
+}  // namespace

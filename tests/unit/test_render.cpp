@@ -51,6 +51,10 @@ Film render(clpt_scene scene, uint32_t w, uint32_t h, uint32_t spp, uint32_t see
   if (!r) return f;
   if (batches.empty()) batches.push_back(spp);
   for (uint32_t b : batches) EXPECT_EQ(clpt_renderer_render(r, b), CLPT_OK) << clpt_renderer_last_error(r);
+  // Zero tolerance (#7): no sample of any render test may come out NaN or Inf.
+  clpt_render_stats st;
+  EXPECT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
+  EXPECT_EQ(st.nonfinite_samples, 0u) << "samples dropped as NaN/Inf";
   f.width = w;
   f.height = h;
   f.sums.resize(size_t(w) * h * 4);
@@ -276,3 +280,50 @@ TEST(Api, RendererRejectsBadSettings) {
 }
 
 }  // namespace
+
+// The non-finite guard counts what it drops: an emitter of radiance 3e38 under a background of
+// 1e38 — each is a finite float, but a path that sees the emitter and then the background sums to
+// +Inf (one sample a pixel: sums of several such finite samples would overflow the film's float32
+// sums themselves, which no physical radiance comes near). Those samples must be dropped (the film stays finite, every pixel keeps its sample count)
+// and counted in clpt_render_stats.nonfinite_samples, so the suite's zero checks have teeth.
+TEST(Render, NonFiniteSamplesAreDroppedAndCounted) {
+  REQUIRE_DEVICE();
+  clpt_test::GltfBuilder b;
+  clpt_test::GltfMaterial m;
+  m.emissive[0] = m.emissive[1] = m.emissive[2] = 1.0f;
+  m.emissive_strength = 3e38f;
+  b.materials.push_back(m);
+  clpt_test::GltfMesh quad;
+  quad.positions = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+  quad.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+  quad.indices = {0, 1, 2, 0, 2, 3};
+  b.meshes.push_back(quad);
+  b.camera = true;
+  const std::string js = b.json();
+  clpt_scene s = nullptr;
+  ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "overflow", &s), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = rs.height = 16;
+  rs.max_depth = 2;
+  rs.background[0] = rs.background[1] = rs.background[2] = 1e38f;
+  clpt_renderer r = nullptr;
+  ASSERT_EQ(clpt_renderer_create(fixture().ctx, s, fixture().device, &rs, &r), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  ASSERT_EQ(clpt_renderer_render(r, 1), CLPT_OK) << clpt_renderer_last_error(r);
+  clpt_render_stats st;
+  ASSERT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
+  EXPECT_GT(st.nonfinite_samples, 16u) << "paths that overflow must be counted";
+  EXPECT_LT(st.nonfinite_samples, 16u * 16u) << "only paths that saw the emitter overflow";
+  std::vector<float> sums(16 * 16 * 4);
+  std::vector<uint32_t> counts(16 * 16);
+  ASSERT_EQ(clpt_renderer_read_sums(r, sums.data(), counts.data(), counts.size()), CLPT_OK);
+  for (float v : sums) ASSERT_TRUE(std::isfinite(v)) << "a non-finite sample reached the film";
+  for (uint32_t c : counts) ASSERT_EQ(c, 1u);
+  ASSERT_EQ(clpt_renderer_reset(r), CLPT_OK);
+  ASSERT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
+  EXPECT_EQ(st.nonfinite_samples, 0u) << "the count belongs to the film";
+  clpt_renderer_release(r);
+  clpt_scene_release(s);
+}
