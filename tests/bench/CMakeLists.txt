@@ -7,3 +7,6 @@ target_compile_definitions(clpt_bench PRIVATE CLPT_SHARED_DIR_DEFAULT="${CLPT_SH
 
 add_executable(clpt_trace_bench trace_bench.cpp)
 target_link_libraries(clpt_trace_bench PRIVATE clpt_lib clpt_warnings)
+
+add_executable(clpt_emitter_bench emitter_bench.cpp)
+target_link_libraries(clpt_emitter_bench PRIVATE clpt_lib clpt_warnings)
