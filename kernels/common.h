@@ -50,4 +50,29 @@ float3 offset_ray_origin(float3 p, float3 n) {
                   offset_component(p.z, n.z));
 }
 
+/* The renderer's offset (pbrt-v4's, Pharr et al., "Physically Based Rendering" 4th ed., 6.8.6): a
+ * point rebuilt from barycentrics, b0·v0 + b1·v1 + b2·v2 in float, is off the true triangle by at
+ * most γ7·Σ|b_i·v_i| per axis — a bound that grows with the vertices' magnitude, not the point's, so
+ * it holds for large triangles seen near their centre or near the origin, where the ulp-based
+ * offset above falls short (tests/stress: BigTiltedQuadNearTheOrigin) or is far too large (tiny
+ * scenes). The triangle test's conservative t (kernels/intersect.cl) is its other half. */
+float3 triangle_point_error(float3 v0, float3 v1, float3 v2, float b0, float b1, float b2) {
+  const float gamma7 = (7.0f * 0x1p-24f) / (1.0f - 7.0f * 0x1p-24f);
+  return gamma7 * (fabs(b0 * v0) + fabs(b1 * v1) + fabs(b2 * v2));
+}
+
+/* Moves p along n (the side the new ray leaves to) by the error bound projected on n, then one
+ * float further per coordinate, so the origin is strictly on that side of the true surface. On an
+ * axis-aligned plane through 0 the bound along n is exactly 0 and the one-float step a denormal,
+ * which devices that flush denormals turn back into 0; a floor of 1e-3 of the other axes' bound
+ * keeps the offset a normal float there, far below any real feature. */
+float3 offset_ray_origin_bound(float3 p, float3 n, float3 err) {
+  const float d = fmax(dot(fabs(n), err), 1e-3f * (err.x + err.y + err.z));
+  float3 o = p + d * n;
+  o.x = n.x > 0.0f ? nextafter(o.x, INFINITY) : (n.x < 0.0f ? nextafter(o.x, -INFINITY) : o.x);
+  o.y = n.y > 0.0f ? nextafter(o.y, INFINITY) : (n.y < 0.0f ? nextafter(o.y, -INFINITY) : o.y);
+  o.z = n.z > 0.0f ? nextafter(o.z, INFINITY) : (n.z < 0.0f ? nextafter(o.z, -INFINITY) : o.z);
+  return o;
+}
+
 #endif /* CLPT_COMMON_H */

@@ -40,9 +40,11 @@ float mis_power(float a, float b) {
   return a2 > 0.0f ? a2 / (a2 + b2) : 0.0f;
 }
 
-Ray spawn_ray(float3 p, float3 ng, float3 dir, float tmax) {
+/* A ray leaving the surface point p (rounding bound err, geometric normal ng) in direction dir:
+ * the origin is moved off the surface by the error bound (kernels/common.h). */
+Ray spawn_ray(float3 p, float3 err, float3 ng, float3 dir, float tmax) {
   Ray r;
-  r.origin = offset_ray_origin(p, dot(dir, ng) > 0.0f ? ng : -ng);
+  r.origin = offset_ray_origin_bound(p, dot(dir, ng) > 0.0f ? ng : -ng, err);
   r.direction = dir;
   r.tmin = 0.0f;
   r.tmax = tmax;
@@ -232,7 +234,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
         float pdf_bsdf;
         float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
         if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
 #ifdef CLPT_HIT_FILTER
           filter.seed = hash_u32(seed_sun + 0x2545f491u);
           filter.cone = here;
@@ -262,7 +264,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
         float pdf_bsdf;
         float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
         if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, ng, wi, INFINITY);
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
 #ifdef CLPT_HIT_FILTER
           filter.seed = hash_u32(seed_sun + 0x68bc21ebu);
           filter.cone = here;
@@ -286,7 +288,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
           float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
           if (max_component(f_cos) > 0.0f) {
             /* The shadow ray ends at the light (t = 1 along the unnormalised direction). */
-            Ray shadow = spawn_ray(sh.position, ng, wi, 1.0f);
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
             shadow.direction = ps.position - shadow.origin;
 #ifdef CLPT_HIT_FILTER
             filter.seed = hash_u32(seed_light + 0x5bd1e995u);
@@ -348,8 +350,9 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
           if (max_component(f_cos) > 0.0f) {
             /* The shadow ray ends at the light point moved off the light towards us, so it can
              * neither stop short of the light nor hit the light itself. */
-            float3 light_point = offset_ray_origin(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal);
-            Ray shadow = spawn_ray(sh.position, ng, wi, 1.0f);
+            float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
+                                                        ls.position_error);
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
             shadow.direction = light_point - shadow.origin;
 #ifdef CLPT_HIT_FILTER
             filter.seed = hash_u32(seed_light + 0x1b873593u);
@@ -388,7 +391,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
       if (!(u_rr < survive)) break;
       throughput /= survive;
     }
-    ray = spawn_ray(sh.position, ng, bs.wi, INFINITY);
+    ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
   }
 
   /* A non-finite sample is dropped by the kernel (below), which counts it. */

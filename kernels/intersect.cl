@@ -161,6 +161,27 @@ bool clpt_triangle(const RayPre* r, const TriangleGeom* tri, float tmax, Hit* hi
   const float rcp = 1.0f / det;
   const float t = t_scaled * rcp;
   if (!(t > r->tmin && t < tmax)) return false;
+  /* Conservative t (pbrt-v4, Pharr et al., 4th ed., 6.8.4): a computed t within its own rounding
+   * bound of 0 may belong to a ray that starts on the triangle (a spawned ray offset by the error
+   * bound of its origin, kernels/common.h): no hit. The bounds follow the operations above. */
+  {
+    const float g2 = (2.0f * 0x1p-24f) / (1.0f - 2.0f * 0x1p-24f);
+    const float g3 = (3.0f * 0x1p-24f) / (1.0f - 3.0f * 0x1p-24f);
+    const float g5 = (5.0f * 0x1p-24f) / (1.0f - 5.0f * 0x1p-24f);
+    const float max_zt = fmax(fabs(az), fmax(fabs(bz), fabs(cz)));
+    const float max_xt = fmax(fabs(ax), fmax(fabs(bx), fabs(cx)));
+    const float max_yt = fmax(fabs(ay), fmax(fabs(by), fabs(cy)));
+    /* The shear x − sx·z (|sx| ≤ 1) works on the unscaled z: its error scales with that z, not
+     * with the z scaled to t units (they differ for rays whose direction is not unit length). */
+    const float max_zr = fmax(fabs(a.z), fmax(fabs(b.z), fabs(c.z)));
+    const float delta_z = g3 * max_zt;
+    const float delta_x = g5 * (max_xt + max_zr);
+    const float delta_y = g5 * (max_yt + max_zr);
+    const float delta_e = 2.0f * (g2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    const float max_e = fmax(fabs(u), fmax(fabs(v), fabs(w)));
+    const float delta_t = 3.0f * (g3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * fabs(rcp);
+    if (!(t > delta_t)) return false;
+  }
   hit->t = t;
   hit->u = v * rcp;
   hit->v = w * rcp;

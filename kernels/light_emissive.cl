@@ -13,6 +13,7 @@
 
 typedef struct LightSample {
   float3 position; /* point on the light */
+  float3 position_error; /* per-axis rounding bound of position (kernels/common.h) */
   float3 normal;   /* geometric normal of the light at that point (unit, front side) */
   float3 radiance; /* emitted radiance towards the shading point (0 if it sees the back) */
   float pdf_area;  /* pdf of the point per unit area */
@@ -59,6 +60,7 @@ bool sample_emissive(__global const EmissiveTriangle* emitters, uint emitter_cou
 
   Material m = materials[shade[tri_index].material];
   out->position = p;
+  out->position_error = triangle_point_error(v0, v1, v2, b0, b1, 1.0f - b0 - b1);
   out->normal = n;
   out->radiance = emitted_radiance(&m, n, ref_point - p);
   out->pdf_area = emissive_pdf_area(&m, total_power);

@@ -86,6 +86,7 @@ float4 decode_color(uint2 p) {
 
 typedef struct SurfaceHit {
   float3 position;
+  float3 position_error;   /* per-axis bound of the position's rounding (kernels/common.h) */
   float3 geometric_normal; /* unit, front side (counter-clockwise winding) */
   float3 shading_normal;   /* unit, same side as geometric_normal */
   uint material;
@@ -124,6 +125,7 @@ SurfaceHit surface_at(const SceneBuffers* s, uint tri, float u, float v, float3 
   SurfaceHit sh;
   /* Barycentric reconstruction keeps the point on the triangle's plane (o + t·d does not). */
   sh.position = w * v0 + u * v1 + v * v2;
+  sh.position_error = triangle_point_error(v0, v1, v2, w, u, v);
   const float3 c = cross(v1 - v0, v2 - v0);
   const float area2 = length(c);
   sh.geometric_normal = c / area2;

@@ -130,6 +130,25 @@ inline bool triangle(const RayPre& r, const TriangleGeom& tri, float tmax, HostH
   const float rcp = 1.0f / det;
   const float t = t_scaled * rcp;
   if (!(t > r.tmin && t < tmax)) return false;
+  // Conservative t (pbrt-v4 6.8.4), the kernel's operations: a t within its rounding bound of 0
+  // may belong to a ray starting on the triangle, so it is no hit.
+  {
+    const float g2 = (2.0f * 0x1p-24f) / (1.0f - 2.0f * 0x1p-24f);
+    const float g3 = (3.0f * 0x1p-24f) / (1.0f - 3.0f * 0x1p-24f);
+    const float g5 = (5.0f * 0x1p-24f) / (1.0f - 5.0f * 0x1p-24f);
+    const float max_zt = std::fmax(std::fabs(az), std::fmax(std::fabs(bz), std::fabs(cz)));
+    const float max_xt = std::fmax(std::fabs(ax), std::fmax(std::fabs(bx), std::fabs(cx)));
+    const float max_yt = std::fmax(std::fabs(ay), std::fmax(std::fabs(by), std::fabs(cy)));
+    // The shear works on the unscaled z (kernel comment).
+    const float max_zr = std::fmax(std::fabs(a_z), std::fmax(std::fabs(b_z), std::fabs(c_z)));
+    const float delta_z = g3 * max_zt;
+    const float delta_x = g5 * (max_xt + max_zr);
+    const float delta_y = g5 * (max_yt + max_zr);
+    const float delta_e = 2.0f * (g2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    const float max_e = std::fmax(std::fabs(u), std::fmax(std::fabs(v), std::fabs(w)));
+    const float delta_t = 3.0f * (g3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * std::fabs(rcp);
+    if (!(t > delta_t)) return false;
+  }
   hit->t = t;
   hit->u = v * rcp;
   hit->v = w * rcp;

@@ -5,8 +5,8 @@
  * spawn_trace for the self-intersection case: it traces a primary ray, rebuilds the surface at its
  * closest hit exactly as the renderer does (kernels/material.cl surface_at: the point from the
  * barycentrics, the geometric normal cross / length, turned towards the incoming ray as
- * integrator.cl's trace_path does; integrator.cl spawn_ray: offset_ray_origin of kernels/common.h
- * towards the side the new ray leaves to, tmin 0), spawns one secondary ray and traces it. The
+ * integrator.cl's trace_path does; integrator.cl spawn_ray: offset_ray_origin_bound of
+ * kernels/common.h towards the side the new ray leaves to, tmin 0), spawns one secondary ray and traces it. The
  * host then counts secondary rays that hit the triangle (or the surface) they left.
  * Keep the reconstruction in step with the integrator's: it is what the test is about.
  *
@@ -25,26 +25,10 @@
 #define STRESS_SPAWN_POINT 3u     /* a shadow ray to the point p + spawn[i].yzw (frame (t, b, n)) with
                                      tmax 1, as the integrator's shadow rays towards emitters */
 
-/* Ored into the mode: spawn with the offset proposed for kernels/common.h instead of
- * offset_ray_origin (tests/stress/test_self_intersection.cpp, BigTrianglesNearTheOrigin), so the
- * proposal is measured on the same rays. Test code only; the renderer does not use it. */
-#define STRESS_SPAWN_ERROR_BOUND 0x100u
-
-/* The proposal (pbrt-v4's triangle error bound, Pharr et al., "Physically Based Rendering" 4th ed.,
- * 6.8.6): the point w·v0 + u·v1 + v·v2 is off the true surface by at most γ7·Σ|b_i·v_i| per axis,
- * which grows with the vertices' magnitude, not the hit point's. Move p along n (the side the ray
- * leaves to) by that bound projected on n, then one float further per coordinate. */
-float3 stress_offset_error_bound(float3 p, float3 n, float3 v0, float3 v1, float3 v2, float b0, float b1,
-                                 float b2) {
-  const float gamma7 = (7.0f * 0x1p-24f) / (1.0f - 7.0f * 0x1p-24f);
-  const float3 e = gamma7 * (fabs(b0 * v0) + fabs(b1 * v1) + fabs(b2 * v2));
-  const float d = dot(fabs(n), e);
-  float3 o = p + d * n;
-  o.x = n.x > 0.0f ? nextafter(o.x, INFINITY) : (n.x < 0.0f ? nextafter(o.x, -INFINITY) : o.x);
-  o.y = n.y > 0.0f ? nextafter(o.y, INFINITY) : (n.y < 0.0f ? nextafter(o.y, -INFINITY) : o.y);
-  o.z = n.z > 0.0f ? nextafter(o.z, INFINITY) : (n.z < 0.0f ? nextafter(o.z, -INFINITY) : o.z);
-  return o;
-}
+/* Ored into the mode: spawn with the ulp-based offset_ray_origin the renderer used before its
+ * error-bound offset (tests/stress/test_self_intersection.cpp, BigTrianglesNearTheOrigin), so the
+ * two are measured on the same rays. */
+#define STRESS_SPAWN_PREVIOUS 0x100u
 
 HitRecord stress_hit_record(const Hit* h) {
   HitRecord r;
@@ -91,7 +75,7 @@ __kernel void spawn_trace(__global const BvhNode* nodes, __global const Triangle
     /* ---- The new direction ---- */
     const float4 s = spawn[i];
     const uint mode = as_uint(s.x) & 0xffu;
-    const bool error_bound = (as_uint(s.x) & STRESS_SPAWN_ERROR_BOUND) != 0u;
+    const bool previous = (as_uint(s.x) & STRESS_SPAWN_PREVIOUS) != 0u;
     float3 t, b;
     make_basis(ng, &t, &b);
     const float3 d = normalize(ray.direction);
@@ -102,8 +86,8 @@ __kernel void spawn_trace(__global const BvhNode* nodes, __global const Triangle
     /* ---- integrator.cl's spawn_ray ---- */
     Ray r2;
     const float3 side = dot(dir, ng) > 0.0f ? ng : -ng;
-    r2.origin = error_bound ? stress_offset_error_bound(p, side, v0, v1, v2, w, hit.u, hit.v)
-                            : offset_ray_origin(p, side);
+    r2.origin = previous ? offset_ray_origin(p, side)
+                         : offset_ray_origin_bound(p, side, triangle_point_error(v0, v1, v2, w, hit.u, hit.v));
     r2.direction = dir;
     r2.tmin = 0.0f;
     r2.tmax = INFINITY;

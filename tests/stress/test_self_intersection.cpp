@@ -97,8 +97,9 @@ glm::dvec3 random_unit(std::mt19937& rng) {
   }
 }
 
-// method: 0 = the renderer's offset_ray_origin, kErrorBound = the proposal (stress_test.cl).
-constexpr uint32_t kErrorBound = 0x100u;
+// method: 0 = the renderer's offset (the error bound of kernels/common.h offset_ray_origin_bound),
+// kPrevious = the ulp-based offset_ray_origin it replaced (stress_test.cl), kept for comparison.
+constexpr uint32_t kPrevious = 0x100u;
 
 Tally run_case(stress::Device* dev, const Mesh& m, size_t n, uint32_t seed, uint32_t method,
                bool near_center = false) {
@@ -220,7 +221,7 @@ Tally run_case(stress::Device* dev, const Mesh& m, size_t n, uint32_t seed, uint
 std::string placement_name(const Placement& p) {
   return "scale " + stress::fmt("%g", p.scale) + ", offset " + stress::fmt("%g", glm::length(p.offset));
 }
-const char* method_name(uint32_t method) { return method ? "error bound (proposed)" : "offset_ray_origin"; }
+const char* method_name(uint32_t method) { return method ? "offset_ray_origin (previous)" : "error bound (renderer)"; }
 
 void print_header() {
   std::vector<std::string> h = {"mesh", "placement", "offset"}, sep = {"---", "---", "---"};
@@ -273,7 +274,7 @@ TEST(SelfIntersection, SpawnedRaysDoNotRehitTheSurface) {
     for (const Placement& pl : placements()) {
       Mesh m = stress::place(md, pl);
       ++seed;
-      for (uint32_t method : {0u, kErrorBound}) {
+      for (uint32_t method : {0u, kPrevious}) {
         Tally t = run_case(dev, m, n, seed, method);
         report(m.name, pl, method, t);
         total[method ? 1 : 0].add(t);
@@ -286,7 +287,7 @@ TEST(SelfIntersection, SpawnedRaysDoNotRehitTheSurface) {
     for (int j = 0; j < kKinds; ++j) rays += total[k].rays[j];
     std::printf("\ntotal, %s: %zu spawned rays, %zu same-triangle and %zu surface re-hits (device + host), "
                 "largest offset %.2g of the mesh size\n",
-                method_name(k ? kErrorBound : 0), rays, total[k].total_same(), total[k].total_surface(),
+                method_name(k ? kPrevious : 0), rays, total[k].total_same(), total[k].total_surface(),
                 total[k].max_offset);
   }
 }
@@ -309,10 +310,10 @@ TEST(SelfIntersection, BigTrianglesNearTheOrigin) {
     pl.rotation = stress::rotation({0.3, 1.0, -0.5}, 0.7);
     Mesh m = stress::place(big_quad(), pl);
     ++seed;
-    for (uint32_t method : {0u, kErrorBound}) {
+    for (uint32_t method : {0u, kPrevious}) {
       Tally t = run_case(dev, m, n, seed, method, true);
       report(m.name, pl, method, t);
-      if (s == 1.0 || method == kErrorBound) {
+      if (s == 1.0 || method == 0u) {
         EXPECT_EQ(t.total_same(), 0u) << "scale " << s << ", " << method_name(method);
         EXPECT_EQ(t.total_surface(), 0u) << "scale " << s << ", " << method_name(method);
       }
@@ -320,16 +321,16 @@ TEST(SelfIntersection, BigTrianglesNearTheOrigin) {
   }
 }
 
-// BUG (kernels/common.h offset_ray_origin, as used by kernels/integrator.cl spawn_ray): a tilted
-// 2 km quad (two triangles, vertices at ±1000) hit within a few metres of its centre at the world
-// origin. The hit point is rebuilt from barycentrics of vertices of magnitude 1e3, so it is off the
-// plane by up to ~1e-4, but offset_ray_origin moves it by 256 ulps of the point itself or, where a
-// coordinate is below 1/32, by 1/65536 ≈ 1.5e-5: about 20 % of the spawned rays (reflection,
-// transmission, grazing and shadow rays alike) start on the wrong side and re-hit the triangle they
-// left (shadow acne on large tilted planes: roofs, ramps, terrain). Proposed fix: offset by a bound
-// of the reconstruction error instead, γ7·Σ|b_i·v_i| per axis projected on the normal (pbrt-v4),
-// as stress_test.cl's stress_offset_error_bound; BigTrianglesNearTheOrigin measures it at zero.
-TEST(SelfIntersection, DISABLED_BigTiltedQuadNearTheOrigin) {
+// Fixed bug (the previous kernels/common.h offset_ray_origin in kernels/integrator.cl spawn_ray):
+// a tilted 2 km quad (two triangles, vertices at ±1000) hit within a few metres of its centre at the
+// world origin. The hit point is rebuilt from barycentrics of vertices of magnitude 1e3, so it is
+// off the plane by up to ~1e-4, but the ulp-based offset moved it by 256 ulps of the point itself
+// or, where a coordinate is below 1/32, by 1/65536 ≈ 1.5e-5: about 20 % of the spawned rays
+// (reflection, transmission, grazing and shadow rays alike) started on the wrong side and re-hit
+// the triangle they left (shadow acne on large tilted planes: roofs, ramps, terrain). The renderer
+// now offsets by a bound of the reconstruction error, γ7·Σ|b_i·v_i| per axis projected on the normal,
+// and the triangle test rejects t within its own rounding bound (pbrt-v4): zero re-hits.
+TEST(SelfIntersection, BigTiltedQuadNearTheOrigin) {
   STRESS_REQUIRE_DEVICE();
   Placement pl;
   pl.scale = 1e3;
