@@ -80,7 +80,7 @@ inline clpt::RendererConfig renderer_config(clpt_context ctx, const clpt_rendere
   clpt_renderer_settings_default(&s);
   if (settings) s = *settings;
   CLPT_REQUIRE((s.flags & ~(CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_TRANSPARENT |
-                           CLPT_RENDER_INDEPENDENT_SAMPLER)) == 0,
+                           CLPT_RENDER_INDEPENDENT_SAMPLER | CLPT_RENDER_SUN)) == 0,
                "unknown bits in renderer settings flags");
   clpt::RendererConfig cfg;
   cfg.width = s.width;
@@ -98,7 +98,8 @@ inline clpt::RendererConfig renderer_config(clpt_context ctx, const clpt_rendere
 // The handle's copies of the scene's state (camera, sun) and the context's kernel sources.
 inline void init_renderer_handle(clpt_renderer_t& r, clpt_context ctx, clpt_scene scene) {
   r.camera = scene->scene.camera;
-  r.has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0;
+  r.has_sun = (scene->packed.features & CLPT_FEATURE_SUN) != 0 ||
+              (r.renderer && (r.renderer->config_flags() & CLPT_RENDER_SUN) != 0);
   r.sources = ctx->sources.get();
   r.sun = scene->scene.sun;
 }

@@ -82,7 +82,8 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   bvh_depth_ = packed.bvh_depth;
 
   // ---- Program ----
-  build_kernel(packed.features);
+  // CLPT_RENDER_SUN: sun code for a scene without a directional light (the sun starts dark).
+  build_kernel(packed.features | ((config.flags & CLPT_RENDER_SUN) ? CLPT_FEATURE_SUN : 0u));
 
   // ---- Scene upload ----
   auto t0 = Clock::now();

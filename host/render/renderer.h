@@ -73,6 +73,7 @@ class Renderer {
   // Samples per pixel of the next launch (fixed by config.samples_per_launch, else adaptive).
   uint32_t launch_samples() const { return spp_per_launch_; }
   uint32_t width() const { return config_.width; }
+  uint32_t config_flags() const { return config_.flags; }  // CLPT_RENDER_* it was created with
   uint32_t height() const { return config_.height; }
   const RendererConfig& config() const { return config_; }
   const DeviceEntry& device() const { return queue_->device(); }

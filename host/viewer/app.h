@@ -98,6 +98,9 @@ bool update_motion(App& app, double dt);
 // Adopts a newly loaded scene: its camera 0, its sun.
 void adopt_scene(App& app, const SceneDesc& desc);
 void select_camera(App& app, uint32_t index);
+// Gives a scene without a directional light a sun (the renderer is recreated with CLPT_RENDER_SUN,
+// the kernel rebuilt once): yaw 30°, pitch 45°, intensity 3, white.
+void add_sun(App& app);
 // Loads `path` as the environment map ("" removes it); the worker keeps the old one on failure.
 void set_hdri(App& app, const std::string& path);
 // The transparent film on or off: the read side (checkerboard) and the renderer's flag together.

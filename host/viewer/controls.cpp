@@ -101,6 +101,18 @@ void edit_sun(App& app) {
 
 }  // namespace
 
+void add_sun(App& app) {
+  if (app.state.has_sun) return;
+  app.state.flags |= CLPT_RENDER_SUN;
+  app.state.has_sun = true;
+  app.sun = SunEdit{};
+  app.sun.yaw_deg = 30.0f;
+  app.sun.pitch_deg = 45.0f;
+  app.sun.intensity = 3.0f;
+  app.state.sun = sun_from_edit(app.sun);
+  app.post();
+}
+
 void select_camera(App& app, uint32_t index) {
   if (app.scene.cameras.empty()) return;
   app.camera_index = index % uint32_t(app.scene.cameras.size());

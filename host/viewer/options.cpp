@@ -219,6 +219,9 @@ bool parse_script(const std::string& text, const std::string& name, std::vector<
       if (!need(1) || !parse_double(w[2], &c.x) || c.x < 0 || c.x >= 90)
         return bad("usage: FRAME sun-angle DEG (0 <= DEG < 90)");
       c.kind = ScriptCommand::Kind::SunAngle;
+    } else if (cmd == "sun-add") {
+      if (!need(0)) return bad("usage: FRAME sun-add");
+      c.kind = ScriptCommand::Kind::SunAdd;
     } else if (cmd == "device") {
       if (!need(1) || !parse_uint(w[2], 0, 1023, &c.n)) return bad("usage: FRAME device INDEX");
       c.kind = ScriptCommand::Kind::Device;

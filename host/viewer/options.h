@@ -27,6 +27,7 @@ struct ScriptCommand {
     HdriStrength,     // hdri-strength S
     HdriRotation,     // hdri-rotation DEG
     SunAngle,         // sun-angle DEG: the sun's angular diameter
+    SunAdd,           // sun-add: give a scene without a directional light a sun (panel "Add a sun")
     Device,           // device INDEX: switch devices, as the panel's combo
     Close             // close: as if the window's close button were pressed
   };

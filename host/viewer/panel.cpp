@@ -164,6 +164,9 @@ void draw_panel(App& app) {
                          ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_AlwaysClamp);
     } else {
       ImGui::TextDisabled("no sun: the scene has no directional light");
+      // A sun for it: the kernel is rebuilt once with sun code (CLPT_RENDER_SUN); from then on
+      // every sun control is a launch parameter again.
+      if (ImGui::Button("Add a sun")) add_sun(app);
     }
   }
 

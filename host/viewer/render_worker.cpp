@@ -443,6 +443,9 @@ void RenderWorker::change_flags(uint32_t flags) {
   }
   if (!switch_to(device)) settings_.flags = old;
   applied_.flags = flags;  // also on failure (the error shows): no retry before each batch
+  // CLPT_RENDER_SUN gives a scene without a sun one (dark at first): the next apply() lights it
+  // as the panel asks.
+  applied_.has_sun = clpt_renderer_get_sun(renderer_, &applied_.sun) == CLPT_OK;
 }
 
 void RenderWorker::publish(uint64_t generation) {

@@ -189,6 +189,9 @@ class Script {
         app_.state.sun_angle_deg = float(c.x);
         app_.post();
         break;
+      case K::SunAdd:
+        add_sun(app_);
+        break;
       case K::Device:
         if (c.n < app_.devices.size()) switch_device(app_, c.n);
         else std::fprintf(stderr, "clpt: warning: script line %d: no device %u (%zu devices)\n", c.line, c.n, app_.devices.size());

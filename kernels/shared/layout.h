@@ -85,6 +85,7 @@ typedef float clpt_float;
 #define CLPT_RENDER_TRANSPARENT 0x2u         /* camera rays that escape add no radiance (alpha 0) */
 #define CLPT_RENDER_INDEPENDENT_SAMPLER 0x4u /* independent random numbers instead of the
                                                 low-discrepancy sequence (for comparisons) */
+#define CLPT_RENDER_SUN 0x8u                 /* compile the sun in although the scene has none */
 
 /* Environment sampling strategies (RenderParams.env_sampling). */
 #define CLPT_ENV_SAMPLING_IMPORTANCE 0u /* piecewise-constant over texels, luminance × sin θ */

@@ -265,3 +265,56 @@ TEST(Interactive, SunOnlyWhereTheKernelHasOne) {
 }
 
 }  // namespace
+
+// CLPT_RENDER_SUN gives a scene without a directional light a sun: dark at first (the image is the
+// sunless one), lit once clpt_renderer_set_sun gives it irradiance, without another kernel build.
+TEST(Interactive, SunFlagAddsASunToASceneWithout) {
+  REQUIRE_DEVICE();
+  clpt_test::GltfBuilder b;
+  b.meshes.push_back({{-1, 0, -1, 1, 0, -1, 1, 0, 1, -1, 0, 1}, {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0}, {}, {}, {}, 4, {},
+                      {0, 2, 1, 0, 3, 2}, 0});
+  b.materials.push_back({});
+  b.camera = true;
+  b.cam_pos[1] = 2.0f;
+  b.cam_rot_x = -0.6f;
+  clpt_scene s = load_json(b.json());
+  ASSERT_NE(s, nullptr);
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = rs.height = 8;
+  rs.flags |= CLPT_RENDER_SUN;
+  clpt_renderer r = nullptr;
+  ASSERT_EQ(clpt_renderer_create(fixture().ctx, s, fixture().device, &rs, &r), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  clpt_sun sun{};
+  ASSERT_EQ(clpt_renderer_get_sun(r, &sun), CLPT_OK) << "the flag gives the renderer a sun";
+  EXPECT_EQ(sun.irradiance[0], 0.0f) << "which starts dark";
+  std::vector<float> img(8 * 8 * 4);
+  auto mean = [&] {
+    EXPECT_EQ(clpt_renderer_render(r, 4), CLPT_OK) << clpt_renderer_last_error(r);
+    EXPECT_EQ(clpt_renderer_read_linear(r, img.data(), img.size()), CLPT_OK);
+    // Over the pixels the floor covers entirely (the view also sees past its edges).
+    double m = 0.0;
+    int n = 0;
+    for (size_t i = 0; i < img.size(); i += 4)
+      if (img[i + 3] == 1.0f) m += img[i], ++n;
+    EXPECT_GT(n, 8);
+    return n ? m / n : 0.0;
+  };
+  EXPECT_EQ(mean(), 0.0) << "no light yet: black";
+  clpt_render_stats st0;
+  clpt_renderer_get_stats(r, &st0);
+  sun.direction[0] = 0.0f, sun.direction[1] = 1.0f, sun.direction[2] = 0.0f;
+  sun.irradiance[0] = sun.irradiance[1] = sun.irradiance[2] = 2.0f;
+  ASSERT_EQ(clpt_renderer_set_sun(r, &sun), CLPT_OK) << clpt_renderer_last_error(r);
+  // A white Lambertian floor under a sun straight overhead: radiance E/π · albedo (1 … 0.8 for
+  // the glTF default material's dielectric layer; rough, so close to Lambert).
+  const double lit = mean();
+  EXPECT_GT(lit, 0.4);
+  EXPECT_LT(lit, 2.0 / 3.14159265 + 1e-3);
+  clpt_render_stats st1;
+  clpt_renderer_get_stats(r, &st1);
+  EXPECT_STREQ(st0.build_options, st1.build_options) << "lighting the sun must not rebuild the kernel";
+  clpt_renderer_release(r);
+  clpt_scene_release(s);
+}

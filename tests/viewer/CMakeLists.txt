@@ -17,7 +17,7 @@ add_executable(clpt_png_diff png_diff.cpp)
 target_link_libraries(clpt_png_diff PRIVATE PkgConfig::STB clpt_warnings)
 
 set(VIEW_OUT ${CMAKE_BINARY_DIR}/test-output/viewer)
-foreach(name matches_render camera_move resize robustness hdri hdri_robustness)
+foreach(name matches_render camera_move resize robustness hdri hdri_robustness sun_add)
   add_test(NAME viewer.${name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${name} $<TARGET_FILE:clpt>
                    $<TARGET_FILE:clpt_png_diff> ${VIEW_OUT} ${CLPT_TEST_DEVICE} ${CMAKE_CURRENT_SOURCE_DIR})

@@ -99,6 +99,15 @@ case $test in
     "$png_diff" view.png render.png --tolerance 1 --size 96x72 ||
       fail "after the bad maps, the new renderer and the map removed and set again the window does not show clpt render with the HDRI"
     ;;
+  sun_add)
+    # hdri_only.gltf has no directional light; under a grey background the script adds a sun.
+    scene=$src/../data/scenes/hdri_only.gltf
+    view "$scene" --size 96x72 --spp-limit 8 --seed 3 --background 0.05,0.05,0.05 --script "$src/sun_add.script" \
+      --screenshot view.png || fail "clpt view exited $?"
+    "$png_diff" before.png with_sun.png --expect-different --tolerance 8 || fail "adding a sun changed nothing"
+    grep -q "renderers_created=2 " view.log || fail "adding a sun did not recreate the renderer once"
+    grep -q "^error" view.log && fail "adding a sun reported an error"
+    ;;
   *) fail "unknown test $test" ;;
 esac
 echo "ok: viewer.$test"

@@ -195,6 +195,9 @@ typedef struct clpt_renderer_settings {
                                                 the environment still lights the scene */
 #define CLPT_RENDER_INDEPENDENT_SAMPLER 0x4u /* independent random numbers instead of the
                                                 low-discrepancy sequence (for comparisons) */
+#define CLPT_RENDER_SUN 0x8u                 /* give a scene without a directional light a sun:
+                                                the kernel gets sun code, the sun starts dark
+                                                (irradiance 0) and clpt_renderer_set_sun lights it */
 
 CLPT_API void clpt_renderer_settings_default(clpt_renderer_settings* settings);
 
