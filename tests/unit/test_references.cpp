@@ -12,6 +12,7 @@
 //    where the material models differ (Cycles' Principled BSDF) or are exactly Lambert.
 // flags = 0 throughout (clpt's single-scattering BRDF, no energy compensation), the default sampler.
 #include <cmath>
+#include <numeric>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -349,6 +350,70 @@ TEST(CyclesReferences, CornellBoxPureDiffuseRelMse) {
   EXPECT_GE(rel, 0.0);
   EXPECT_LT(rel, 1.2e-2);
   EXPECT_LT(blk, 8e-4);
+}
+
+}  // namespace
+
+namespace {
+
+// Convergence (#6 item 4, the cheap end): for every committed reference, relMSE against it falls
+// as 1/spp — no bias floor — from 4 to 128 spp with independent samples (the theory's −1; the
+// default Sobol sampler is steeper, see tests/unit/test_render.cpp). The reference's own noise
+// (its var_of_mean, in the same relMSE units) is subtracted; 8 seeds a point.
+double convergence_slope(const std::string& name, std::string* table) {
+  Reference ref;
+  if (!load_reference(name, &ref)) return 0.0;
+  RenderSetup s = ref.setup;
+  s.flags |= CLPT_RENDER_INDEPENDENT_SAMPLER;
+  clpt_scene scene = load_scene(s);
+  if (!scene) return 0.0;
+  double ref_noise = 0.0;
+  size_t n = 0;
+  for (size_t i = 0; i < ref.image.mean.size(); ++i) {
+    if (i % 4 == 3) continue;
+    const double r = ref.image.mean[i];
+    ref_noise += ref.image.var_of_mean[i] / (r * r + 1e-2);
+    ++n;
+  }
+  ref_noise /= double(n);
+  std::vector<double> xs, ys;
+  for (uint32_t spp = 4; spp <= 128; spp *= 2) {
+    const std::vector<std::vector<float>> imgs = render_batches(scene, s, spp, 8, 7000);
+    double e = 0.0;
+    for (const std::vector<float>& img : imgs) {
+      double ei = 0.0;
+      for (size_t i = 0; i < img.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const double r = ref.image.mean[i], d = img[i] - r;
+        ei += d * d / (r * r + 1e-2);
+      }
+      e += ei / double(n);
+    }
+    e = e / double(imgs.size()) - ref_noise;
+    xs.push_back(std::log(double(spp)));
+    ys.push_back(std::log(std::max(e, 1e-30)));
+    *table += " " + std::to_string(spp) + ":" + std::to_string(e).substr(0, 9);
+  }
+  clpt_scene_release(scene);
+  const double mx = std::accumulate(xs.begin(), xs.end(), 0.0) / double(xs.size());
+  const double my = std::accumulate(ys.begin(), ys.end(), 0.0) / double(ys.size());
+  double sxy = 0.0, sxx = 0.0;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    sxy += (xs[i] - mx) * (ys[i] - my);
+    sxx += (xs[i] - mx) * (xs[i] - mx);
+  }
+  return sxy / sxx;
+}
+
+TEST(References, EveryReferenceConvergesAsOneOverSpp) {
+  CLPT_REQUIRE_API_DEVICE();
+  for (const char* name : {"cornell_box", "mr_spheres", "textured_normal", "sun_only", "hdri_only", "transparent"}) {
+    std::string table;
+    const double slope = convergence_slope(name, &table);
+    std::printf("%s: slope %.3f (relMSE:%s)\n", name, slope, table.c_str());
+    RecordProperty(std::string("slope_") + name, std::to_string(slope));
+    EXPECT_NEAR(slope, -1.0, 0.15) << name << ": a flatter slope is a bias floor against the reference";
+  }
 }
 
 }  // namespace
