@@ -167,9 +167,9 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
       float weight = 1.0f;
       if (prev_bsdf_pdf > 0.0f) {
         float cos_l = fabs(dot(sh.geometric_normal, wo));
-        float pdf_light = cos_l > 0.0f ? emissive_pdf_area(&mat, params->emissive_total_power) *
-                                             hit.t * hit.t / cos_l
-                                       : 0.0f;
+        /* The emitter sampler's pdf for this point, seen from the previous vertex. */
+        float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
+                                                   ray.origin, hit.t, cos_l);
         weight = mis_power(prev_bsdf_pdf, pdf_light);
       }
       radiance += throughput * le * weight;

@@ -328,7 +328,12 @@ TEST_F(LightKernels, EmissiveTriangleSolidAngleDensity) {
   };
   std::vector<double> observed(thb * phb, 0.0), expected(thb * phb, 0.0);
   size_t bad_pdf = 0;
-  // Host reference of the density per solid angle: 1/area × t² / |cos| where the ray hits.
+  // Host reference of the density per solid angle: the sampler is uniform in the triangle's solid
+  // angle (Arvo) for a triangle this large: 1/Ω where the direction hits it (Ω by Van Oosterom &
+  // Strackee, in double).
+  const glm::dvec3 na = glm::normalize(v0), nb = glm::normalize(v1), nc = glm::normalize(v2);
+  const double omega = 2.0 * std::atan2(std::fabs(glm::dot(na, glm::cross(nb, nc))),
+                                        1.0 + glm::dot(na, nb) + glm::dot(nb, nc) + glm::dot(nc, na));
   auto pdf_w = [&](const glm::dvec3& w) {
     const glm::dvec3 e1 = v1 - v0, e2 = v2 - v0, pv = glm::cross(w, e2);
     const double det = glm::dot(e1, pv);
@@ -338,8 +343,7 @@ TEST_F(LightKernels, EmissiveTriangleSolidAngleDensity) {
     const glm::dvec3 qv = glm::cross(tv, e1);
     const double v = glm::dot(w, qv) / det, t = glm::dot(e2, qv) / det;
     if (u < 0 || v < 0 || u + v > 1 || t <= 0) return 0.0;
-    const glm::dvec3 nrm = glm::normalize(glm::cross(e1, e2));
-    return t * t / (std::fabs(glm::dot(nrm, w)) * area);
+    return 1.0 / omega;
   };
   for (const clpt_float4& x : s) {
     ASSERT_GT(x.w, 0.0f);
