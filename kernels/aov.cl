@@ -30,19 +30,6 @@
 #define CLPT_AOV_FILTER
 #endif
 
-/* The camera ray's cone, as the integrator starts it (kernels/integrator.cl, camera_cone). */
-RayCone aov_camera_cone(__constant const Camera* cam, uint height) {
-  RayCone c;
-  if (cam->projection == CLPT_CAMERA_ORTHOGRAPHIC) {
-    c.width = CLPT_RAY_CONE_SCALE * 2.0f * cam->tan_half_fov_y / (float)height;
-    c.spread = 0.0f;
-  } else {
-    c.width = 0.0f;
-    c.spread = CLPT_RAY_CONE_SCALE * atan(2.0f * cam->tan_half_fov_y / (float)height);
-  }
-  return c;
-}
-
 __kernel void aov(__constant const RenderParams* params, __global const BvhNode* nodes,
                   __global const TriangleGeom* tris, __global const TriangleShade* shade,
                   __global const uint* normals, __global const uint* tangents,
@@ -54,20 +41,10 @@ __kernel void aov(__constant const RenderParams* params, __global const BvhNode*
   const uint px = (uint)get_global_id(0);
   const uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
-  SceneBuffers scene;
-  scene.tris = tris;
-  scene.shade = shade;
-  scene.normals = normals;
-  scene.tangents = tangents;
-  scene.uv0 = uv0;
-  scene.uv1 = uv1;
-  scene.colors = colors;
-  scene.materials = materials;
-  scene.tex.textures = textures;
-  scene.tex.levels = texture_levels;
-  scene.tex.texels = texels;
+  SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
+                                     texture_levels, texels);
   const uint pixel = py * params->width + px;
-  const RayCone cone = aov_camera_cone(&params->camera, params->height);
+  const RayCone cone = camera_cone(&params->camera, params->height);
   float4 sum_albedo = (float4)(0.0f);
   float4 sum_normal = (float4)(0.0f);
   for (uint i = 0; i < params->sample_count; ++i) {

@@ -51,20 +51,6 @@ Ray spawn_ray(float3 p, float3 err, float3 ng, float3 dir, float tmax) {
   return r;
 }
 
-/* The ray cone of a camera ray: the pixel's footprint times CLPT_RAY_CONE_SCALE (the footprint of
- * one of many jittered samples, see kernels/material.cl). */
-RayCone camera_cone(__constant const Camera* cam, uint height) {
-  RayCone c;
-  if (cam->projection == CLPT_CAMERA_ORTHOGRAPHIC) {
-    c.width = CLPT_RAY_CONE_SCALE * 2.0f * cam->tan_half_fov_y / (float)height;
-    c.spread = 0.0f;
-  } else {
-    c.width = 0.0f;
-    c.spread = CLPT_RAY_CONE_SCALE * atan(2.0f * cam->tan_half_fov_y / (float)height);
-  }
-  return c;
-}
-
 /* The light buffers a path samples. */
 typedef struct Lights {
   __global const EmissiveTriangle* emitters;
@@ -412,18 +398,8 @@ __kernel void render(__constant const RenderParams* params, __global const BvhNo
   uint px = (uint)get_global_id(0);
   uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
-  SceneBuffers scene;
-  scene.tris = tris;
-  scene.shade = shade;
-  scene.normals = normals;
-  scene.tangents = tangents;
-  scene.uv0 = uv0;
-  scene.uv1 = uv1;
-  scene.colors = colors;
-  scene.materials = materials;
-  scene.tex.textures = textures;
-  scene.tex.levels = texture_levels;
-  scene.tex.texels = texels;
+  SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
+                                     texture_levels, texels);
   Lights lights;
   lights.emitters = emitters;
   lights.punctual = punctual;

@@ -53,10 +53,46 @@ typedef struct SceneBuffers {
   TextureSet tex;
 } SceneBuffers;
 
+SceneBuffers scene_buffers(__global const TriangleGeom* tris, __global const TriangleShade* shade,
+                           __global const uint* normals, __global const uint* tangents,
+                           __global const float2* uv0, __global const float2* uv1,
+                           __global const uint2* colors, __global const Material* materials,
+                           __global const Texture* textures, __global const TextureLevel* levels,
+                           __global const uint* texels) {
+  SceneBuffers s;
+  s.tris = tris;
+  s.shade = shade;
+  s.normals = normals;
+  s.tangents = tangents;
+  s.uv0 = uv0;
+  s.uv1 = uv1;
+  s.colors = colors;
+  s.materials = materials;
+  s.tex.textures = textures;
+  s.tex.levels = levels;
+  s.tex.texels = texels;
+  return s;
+}
+
 typedef struct RayCone {
   float width;  /* at the ray's origin */
   float spread; /* angle, radians */
 } RayCone;
+
+/* The ray cone of a camera ray: the pixel's footprint times CLPT_RAY_CONE_SCALE (the footprint of
+ * one of many jittered samples, below). */
+RayCone camera_cone(__constant const Camera* cam, uint height) {
+  RayCone c;
+  if (cam->projection == CLPT_CAMERA_ORTHOGRAPHIC) {
+    c.width = CLPT_RAY_CONE_SCALE * 2.0f * cam->tan_half_fov_y / (float)height;
+    c.spread = 0.0f;
+  } else {
+    c.width = 0.0f;
+    c.spread = CLPT_RAY_CONE_SCALE * atan(2.0f * cam->tan_half_fov_y / (float)height);
+  }
+  return c;
+}
+
 
 /* ---- Compact vertex attributes (encodings: kernels/shared/layout.h) ---- */
 float3 oct_unfold(float x, float y) {
