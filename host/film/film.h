@@ -75,4 +75,9 @@ void save_image(const std::string& path, const Image& image, const clpt_image_se
 Image load_exr(const std::string& path);
 Image load_pfm(const std::string& path);
 
+// Whole-file I/O for the film's formats: errors name the file (CLPT_ERROR_IO); a failed write
+// removes the partial file.
+std::vector<unsigned char> read_file(const std::string& path);
+void write_file(const std::string& path, const void* data, size_t size);
+
 }  // namespace clpt

@@ -26,37 +26,6 @@ namespace {
 // ---- Files ----
 std::string system_reason(int err) { return std::generic_category().message(err); }
 
-std::vector<unsigned char> read_file(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) fail(CLPT_ERROR_IO, path + ": cannot open: " + system_reason(errno));
-  std::vector<unsigned char> bytes;
-  unsigned char chunk[1 << 16];
-  size_t got = 0;
-  while ((got = std::fread(chunk, 1, sizeof chunk, f)) > 0)
-    bytes.insert(bytes.end(), chunk, chunk + got);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) fail(CLPT_ERROR_IO, path + ": read failed: " + system_reason(err));
-  return bytes;
-}
-
-void write_file(const std::string& path, const void* data, size_t size) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (f == nullptr)
-    fail(CLPT_ERROR_IO, path + ": cannot open for writing: " + system_reason(errno));
-  bool ok = std::fwrite(data, 1, size, f) == size;
-  int err = errno;
-  if (std::fclose(f) != 0 && ok) {
-    ok = false;
-    err = errno;
-  }
-  if (!ok) {
-    std::remove(path.c_str());
-    fail(CLPT_ERROR_IO, path + ": write failed: " + system_reason(err));
-  }
-}
-
 // Width × height, checked against the rgba size; writers refuse empty images (no format has them).
 size_t checked_pixels_for_write(const std::string& path, const Image& image) {
   if (image.width == 0 || image.height == 0)
@@ -161,6 +130,39 @@ uint32_t pfm_dimension(const std::string& path, const std::string& token, const 
 }
 
 }  // namespace
+
+// ---- Files (film.h) ----
+std::vector<unsigned char> read_file(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) fail(CLPT_ERROR_IO, path + ": cannot open: " + system_reason(errno));
+  std::vector<unsigned char> bytes;
+  unsigned char chunk[1 << 16];
+  size_t got = 0;
+  while ((got = std::fread(chunk, 1, sizeof chunk, f)) > 0)
+    bytes.insert(bytes.end(), chunk, chunk + got);
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;
+  std::fclose(f);
+  if (failed) fail(CLPT_ERROR_IO, path + ": read failed: " + system_reason(err));
+  return bytes;
+}
+
+void write_file(const std::string& path, const void* data, size_t size) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr)
+    fail(CLPT_ERROR_IO, path + ": cannot open for writing: " + system_reason(errno));
+  bool ok = std::fwrite(data, 1, size, f) == size;
+  int err = errno;
+  if (std::fclose(f) != 0 && ok) {
+    ok = false;
+    err = errno;
+  }
+  if (!ok) {
+    std::remove(path.c_str());
+    fail(CLPT_ERROR_IO, path + ": write failed: " + system_reason(err));
+  }
+}
+
 
 // ---- Writers ----
 

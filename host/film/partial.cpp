@@ -15,41 +15,10 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "film/film.h"
 
 namespace clpt {
 namespace {
-
-// ---- Files (as image_io.cpp: a failed write leaves no partial file) ----
-std::string reason(int err) { return std::generic_category().message(err); }
-
-std::vector<unsigned char> read_bytes(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail(CLPT_ERROR_IO, path + ": cannot open: " + reason(errno));
-  std::vector<unsigned char> bytes;
-  unsigned char chunk[1 << 16];
-  size_t got = 0;
-  while ((got = std::fread(chunk, 1, sizeof chunk, f)) > 0) bytes.insert(bytes.end(), chunk, chunk + got);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) fail(CLPT_ERROR_IO, path + ": read failed: " + reason(err));
-  return bytes;
-}
-
-void write_bytes(const std::string& path, const unsigned char* data, size_t size) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) fail(CLPT_ERROR_IO, path + ": cannot open for writing: " + reason(errno));
-  bool ok = std::fwrite(data, 1, size, f) == size;
-  int err = errno;
-  if (std::fclose(f) != 0 && ok) {
-    ok = false;
-    err = errno;
-  }
-  if (!ok) {
-    std::remove(path.c_str());
-    fail(CLPT_ERROR_IO, path + ": write failed: " + reason(err));
-  }
-}
 
 std::string exr_error(const char* err, int code) {
   std::string msg = err ? err : "tinyexr error " + std::to_string(code);
@@ -188,7 +157,7 @@ void save_partial(const std::string& path, const PartialFilm& film) {
     fail(CLPT_ERROR_IO, path + ": EXR encoding failed: " + exr_error(err, 0));
   }
   try {
-    write_bytes(path, memory, size);
+    write_file(path, memory, size);
   } catch (...) {
     std::free(memory);
     throw;
@@ -199,7 +168,7 @@ void save_partial(const std::string& path, const PartialFilm& film) {
 // ---- Reading ----
 
 PartialFilm load_partial(const std::string& path) {
-  const std::vector<unsigned char> bytes = read_bytes(path);
+  const std::vector<unsigned char> bytes = read_file(path);
   EXRVersion version;
   if (ParseEXRVersionFromMemory(&version, bytes.data(), bytes.size()) != TINYEXR_SUCCESS)
     fail(CLPT_ERROR_PARSE, path + ": not an OpenEXR file (a partial render is one)");
