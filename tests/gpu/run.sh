@@ -15,6 +15,17 @@
 #   r=$(pwd); mkdir -p /tmp/src && tar -xf .gpu/src.tar -C /tmp/src && cd /tmp/src &&
 #   bash tests/gpu/run.sh $r/.gpu/debs $r/.gpu/shared
 # $OUT gets summary.md (everything measured), logs.tar.gz and the two renders.
+#
+# CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
+# work can be split over several 10-minute calls:
+#   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
+#   bench   clpt_bench and clpt_trace_bench on each of CLPT_GPU_DEVICES (default "nvidia cpu")
+#   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA
+#   multi   NVIDIA, PoCL and both together (issue #9)
+#   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
+#   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
+#           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
+#   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8)
 set -uo pipefail
 debs=$(realpath "${1:?DEBS_DIR}")
 shared=$(realpath "${2:?SHARED_DIR}")
@@ -27,6 +38,8 @@ mkdir -p "$out" "$out/logs"
 summary=$out/summary.md
 : > "$summary"
 note() { echo "$*" | tee -a "$summary"; }
+sections=" ${CLPT_GPU_SECTIONS:-ctest bench pt multi} "
+want() { [[ "$sections" == *" $1 "* ]]; }
 
 # ---- NVIDIA's OpenCL next to PoCL (GPU.md: the ICD is not registered there) ----
 mkdir -p /tmp/vendors
@@ -56,6 +69,8 @@ note "build: $(( $(date +%s) - t0 )) s"
 note ""; note '```'; cat "$out/logs/info.txt" >> "$summary"; note '```'
 
 # ---- Tests on the NVIDIA device ----
+rc=0
+if want ctest; then
 t0=$(date +%s)
 # Device B of the equivalence tests: PoCL on this machine's CPUs (NVIDIA vs PoCL Z-test).
 CLPT_TEST_DEVICE_B=cpu ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
@@ -63,10 +78,11 @@ rc=$?
 note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
 grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/logs/ctest-nvidia.log" | tee -a "$summary"
+fi
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
-for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
+want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   timeout 240 "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/logs/bench-$dev.md" 2>&1
   note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
@@ -78,19 +94,53 @@ for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   note "render cornell-$dev.exr: exit $?"
 done
 # Path tracing at 1080p and time to a target error (issue #3): the GPU only (minutes on a CPU).
+if want pt; then
 timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
 note ""; note "### clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt.md" >> "$summary"
+fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
 # time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
 helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
 hdr=$shared/scenes/HDRI/courtyard.hdr
-if [ -f "$helmet" ] && [ -f "$hdr" ]; then
+if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
   note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
   for devs in nvidia cpu nvidia,cpu; do
     timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
       --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
     note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
+fi
+# Traversal variants (issue #3): every variant of clpt_trace_bench on NVIDIA, hits checked.
+if want variants; then
+  timeout 240 "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+    "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
+    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
+  note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $?)"; cat "$out/logs/variants.md" >> "$summary"
+fi
+# The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
+if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
+  site=/tmp/clpt-gpu-mitsuba && rm -rf "$site" && mkdir -p "$site" && tar -xJf "$CLPT_GPU_MITSUBA" -C "$site"
+  note ""; note "### Peer: Mitsuba 3 cuda_ad_rgb vs clpt, 1920x1080, max depth 65"
+  for sc in CornellBox/CornellBox.gltf DamagedHelmetGrid/DamagedHelmetGrid.gltf; do
+    [ -f "$shared/scenes/$sc" ] || continue
+    PYTHONPATH=$site CLPT_MITSUBA_VARIANT=cuda_ad_rgb timeout 150 python3 "$src/tests/gpu/mitsuba_peer.py" \
+      "$shared/scenes/$sc" --width 1920 --height 1080 --max-depth 65 --spp 16 --calls 8 \
+      > "$out/logs/peer-mitsuba-${sc%%/*}.log" 2>&1
+    note "mitsuba $sc (exit $?): $(tail -1 "$out/logs/peer-mitsuba-${sc%%/*}.log")"
+    for sampler in sobol independent; do
+      timeout 120 "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 --height 1080 \
+        --max-depth 65 --spp 256 --sampler $sampler -o "$out/logs/peer-clpt.exr" > "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" 2>&1
+      note "clpt $sc --sampler $sampler (exit $?): $(grep -E 'rendered' "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" | tail -1)"
+    done
+  done
+fi
+# The stress suite's long run on NVIDIA (issue #7): paths, NaN/Inf, leaks, self-hits.
+if want stress; then
+  t0=$(date +%s)
+  CLPT_STRESS_LONG=1 CLPT_STRESS_LONG_FACTOR=${CLPT_GPU_STRESS_FACTOR:-8} CLPT_TEST_DEVICE=nvidia \
+    timeout 420 "$build/tests/stress/test_stress" > "$out/logs/stress-long.log" 2>&1
+  note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $?, $(( $(date +%s) - t0 )) s)"
+  note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
 fi
 # The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
 tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"
