@@ -16,6 +16,8 @@
  *   intersect_any(nodes, tris, ray): true when any triangle is hit in (tmin, tmax).
  * Barycentrics: u weighs v1, v weighs v2; the hit point is (1 − u − v)·v0 + u·v1 + v·v2.
  * Rays with a non-finite origin or direction, a zero direction or !(tmin < tmax) hit nothing.
+ * Rays whose origin lies more than 4096 scene extents from the root box, or whose direction has a
+ * component beyond 2^64, are first moved / rescaled (clpt_reorigin, issue #7); no other ray is.
  *
  * Stack: a far child is pushed only when the near one is an inner node, so the traversal holds at
  * most Bvh::depth entries (host/bvh/bvh.h); the host passes -DCLPT_BVH_STACK_SIZE=<≥ max(depth, 1)>.
@@ -35,6 +37,36 @@
 
 #ifndef CLPT_BVH_STACK_SIZE
 #define CLPT_BVH_STACK_SIZE 64
+#endif
+
+/* ---- Traversal variants (issue #3): opt-in -D options for A/B benchmarks, none by default ----
+ * Without any of them the traversal below is exactly the default one (the host twin's). With them
+ * the closest hit is the same (t, triangle) except where two triangles tie at exactly the same t
+ * (the first visited wins); clpt_trace_bench --variants checks that on every ray.
+ *   CLPT_TRAV_STACK_LOCAL  the stack lives in a __local array the kernel declares (OpenCL allows
+ *                          __local only at kernel scope): intersect_closest / intersect_any take a
+ *                          `__local uint* stack` last, the work-item's first entry, entries
+ *                          CLPT_TRAV_WG apart (interleaved, so a wavefront's pushes hit distinct banks).
+ *   CLPT_TRAV_STACK_TNEAR  the private stack holds (child index, count, entry t) instead of a slot: a
+ *                          pop compares the stored entry t with the current hit (the same decision
+ *                          as re-testing the box: tn does not depend on the hit) without re-reading
+ *                          the node. Not with CLPT_TRAV_STACK_LOCAL.
+ *   CLPT_TRAV_ORDER_DIR    near child by the ray direction (the child whose box centre lies further
+ *                          back along d first) instead of by entry distance. */
+#if defined(CLPT_TRAV_STACK_LOCAL) && defined(CLPT_TRAV_STACK_TNEAR)
+#error "CLPT_TRAV_STACK_LOCAL and CLPT_TRAV_STACK_TNEAR do not combine"
+#endif
+#ifdef CLPT_TRAV_STACK_LOCAL
+#ifndef CLPT_TRAV_WG
+#error "CLPT_TRAV_STACK_LOCAL needs CLPT_TRAV_WG (the work-group size)"
+#endif
+#define CLPT_STACK_PARAM , __local uint* stack_base
+#define CLPT_STACK_ARG , stack_base
+#define CLPT_STACK(i) stack_base[(i) * (uint)CLPT_TRAV_WG]
+#else
+#define CLPT_STACK_PARAM
+#define CLPT_STACK_ARG
+#define CLPT_STACK(i) stack[i]
 #endif
 
 #ifdef CLPT_HIT_FILTER
@@ -221,6 +253,72 @@ bool clpt_box(const RayPre* r, float4 lo, float4 hi, float tbest, float* tnear) 
   return tn <= tf && tn < INFINITY;
 }
 
+/* ---- Far origins (issue #7) ----
+ * An origin more than CLPT_FAR_RATIO scene extents (L-inf) from the root box makes every slab distance
+ * round to nearly the same t, so no box is culled and the traversal walks the tree (an origin 1e30
+ * away cost 70x a normal ray). Such a ray is first moved along itself to just before the root box:
+ * origin' = fma(s, d, origin) (one rounding, so origin' lies on the ray to within its own ulp), with
+ * s the box entry minus a back-off of max(2^-20 |entry|, extent / max|d|): more than the entry's
+ * rounding error, so origin' is before the box and no hit is lost. Each step gains a factor ~2^20;
+ * it repeats until origin' is within 4 extents. The traversal then runs from origin' in
+ * (tmin - shift, tmax - shift) and adds shift back to t. Rays that start closer (every normal ray)
+ * are left exactly as they are; a far ray that misses the root box is done.
+ * Huge directions (max |d| > 2^64) are first scaled by 2^-64 (t by 2^64; both exact): otherwise 1/d
+ * and the t's are denormal, which costs a CPU several times a normal ray (and loses precision). */
+#define CLPT_FAR_RATIO 4096.0f
+#define CLPT_FAR_STEPS 16
+
+/* L-inf distance from p to the box [lo, hi]; 0 inside. */
+float clpt_box_distance(float3 p, float3 lo, float3 hi) {
+#pragma OPENCL FP_CONTRACT OFF
+  const float3 d = fmax(fmax(lo - p, p - hi), (float3)(0.0f));
+  return fmax(d.x, fmax(d.y, d.z));
+}
+
+/* False when a far ray misses the scene; otherwise *ray is the ray to traverse, and a hit at t on it
+ * is at (*shift + t) · *scale on the caller's ray. */
+bool clpt_reorigin(__global const BvhNode* nodes, Ray* ray, float* shift, float* scale) {
+#pragma OPENCL FP_CONTRACT OFF
+  *shift = 0.0f;
+  *scale = 1.0f;
+  {
+    const float3 ad = fabs(ray->direction);
+    if (fmax(ad.x, fmax(ad.y, ad.z)) > 0x1p64f) {
+      ray->direction = ray->direction * 0x1p-64f;
+      ray->tmin = ray->tmin * 0x1p64f;
+      ray->tmax = ray->tmax * 0x1p64f;
+      *scale = 0x1p-64f;
+    }
+  }
+  __global const float4* n4 = (__global const float4*)nodes;
+  const float4 lo0 = n4[0], hi0 = n4[1], lo1 = n4[2], hi1 = n4[3];
+  const bool v0 = as_uint(lo0.w) != CLPT_INVALID_INDEX, v1 = as_uint(lo1.w) != CLPT_INVALID_INDEX;
+  if (!v0 && !v1) return true;
+  const float3 lo = v0 && v1 ? fmin(lo0.xyz, lo1.xyz) : (v0 ? lo0.xyz : lo1.xyz);
+  const float3 hi = v0 && v1 ? fmax(hi0.xyz, hi1.xyz) : (v0 ? hi0.xyz : hi1.xyz);
+  const float3 ext = hi - lo;
+  const float extent = fmax(ext.x, fmax(ext.y, ext.z));
+  if (!(clpt_box_distance(ray->origin, lo, hi) > CLPT_FAR_RATIO * extent)) return true;
+  const float3 ad = fabs(ray->direction);
+  const float dmax = fmax(ad.x, fmax(ad.y, ad.z));
+  const float tmin = ray->tmin, tmax = ray->tmax;
+  float s = 0.0f;
+  for (int k = 0; k < CLPT_FAR_STEPS; ++k) {
+    const RayPre r = clpt_ray_setup(ray);
+    float tn;
+    if (!clpt_box(&r, (float4)(lo, 0.0f), (float4)(hi, 0.0f), ray->tmax, &tn)) return false;
+    const float step = tn - fmax(fabs(tn) * 0x1p-20f, extent / dmax);
+    if (!isfinite(step)) return false;
+    ray->origin = fma((float3)(step), ray->direction, ray->origin);
+    s = s + step;
+    ray->tmin = tmin - s;
+    ray->tmax = tmax - s;
+    if (!(clpt_box_distance(ray->origin, lo, hi) > 4.0f * extent)) break;
+  }
+  *shift = s;
+  return !isinf(ray->origin.x) && !isinf(ray->origin.y) && !isinf(ray->origin.z) && ray->tmin < ray->tmax;
+}
+
 /* Intersects triangles [first, first + count); true when an any-hit query may stop. */
 bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, uint count, bool any,
                Hit* hit, bool* found CLPT_LEAF_FILTER_PARAM) {
@@ -246,15 +344,15 @@ bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, u
  * intersected when their parent is visited; a far child is pushed only when the near one is an inner
  * node (see the stack bound above). Popped slots are re-tested against the shortened ray. Nodes are
  * read as four float4 (min + index, max + count per child) so each child costs two 16-byte fetches. */
-bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
-                   Hit* hit, bool any CLPT_FILTER_PARAM) {
-  hit->t = ray->tmax;
-  hit->u = 0.0f;
-  hit->v = 0.0f;
-  hit->triangle = CLPT_INVALID_INDEX;
-  if (!clpt_ray_valid(ray)) return false;
+bool clpt_traverse_from(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                        Hit* hit, bool any CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
   const RayPre r = clpt_ray_setup(ray);
+#ifdef CLPT_TRAV_STACK_TNEAR
+  uint stack_index[CLPT_BVH_STACK_SIZE], stack_count[CLPT_BVH_STACK_SIZE];
+  float stack_t[CLPT_BVH_STACK_SIZE];
+#elif !defined(CLPT_TRAV_STACK_LOCAL)
   uint stack[CLPT_BVH_STACK_SIZE];
+#endif
   uint sp = 0u;
   bool found = false;
   uint node = 0u;
@@ -265,7 +363,13 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
     float t0 = 0.0f, t1 = 0.0f;
     const bool h0 = as_uint(lo0.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo0, hi0, hit->t, &t0);
     const bool h1 = as_uint(lo1.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo1, hi1, hit->t, &t1);
+#ifdef CLPT_TRAV_ORDER_DIR
+    const float3 dc = (lo1.xyz + hi1.xyz) - (lo0.xyz + hi0.xyz);
+    const bool one_first = dc.x * ray->direction.x + dc.y * ray->direction.y + dc.z * ray->direction.z < 0.0f;
+    const int first = h0 && h1 ? (one_first ? 1 : 0) : (h0 ? 0 : (h1 ? 1 : -1));
+#else
     const int first = h0 && h1 ? (t1 < t0 ? 1 : 0) : (h0 ? 0 : (h1 ? 1 : -1));
+#endif
     const int second = h0 && h1 ? 1 - first : -1;
     uint next = CLPT_INVALID_INDEX;
     if (first >= 0) {
@@ -290,38 +394,71 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
         if (second >= 0) {
           /* Never overflows for a stack of ≥ depth entries; if it did, dropping the entry (a missed
            * subtree) is better than writing past the array. */
-          if (sp < (uint)CLPT_BVH_STACK_SIZE) stack[sp++] = node * 2u + (uint)second;
+#ifdef CLPT_TRAV_STACK_TNEAR
+          if (sp < (uint)CLPT_BVH_STACK_SIZE) {
+            const bool s1 = second == 1;
+            stack_index[sp] = as_uint(s1 ? lo1.w : lo0.w);
+            stack_count[sp] = as_uint(s1 ? hi1.w : hi0.w);
+            stack_t[sp++] = s1 ? t1 : t0;
+          }
+#else
+          if (sp < (uint)CLPT_BVH_STACK_SIZE) CLPT_STACK(sp++) = node * 2u + (uint)second;
+#endif
         }
       }
     }
     /* ---- Nothing to descend into: pop, re-testing the box against the shortened ray ---- */
     while (next == CLPT_INVALID_INDEX) {
       if (sp == 0u) return found;
-      const uint slot = stack[--sp];
+#ifdef CLPT_TRAV_STACK_TNEAR
+      --sp;
+      /* clpt_box's decision for this box: tn <= tf held at the push, and only tbest changed. */
+      const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
+      if (!(stack_t[sp] <= tb)) continue;
+      const uint ccount = stack_count[sp], cindex = stack_index[sp];
+#else
+      const uint slot = CLPT_STACK(--sp);
       __global const float4* c4 = (__global const float4*)(nodes + (slot >> 1)) + 2u * (slot & 1u);
       const float4 clo = c4[0], chi = c4[1];
       float tc;
       if (!clpt_box(&r, clo, chi, hit->t, &tc)) continue;
-      const uint ccount = as_uint(chi.w);
+      const uint ccount = as_uint(chi.w), cindex = as_uint(clo.w);
+#endif
       if (ccount > 0u) {
-        if (clpt_leaf(tris, &r, as_uint(clo.w), ccount, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
+        if (clpt_leaf(tris, &r, cindex, ccount, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
       } else {
-        next = as_uint(clo.w);
+        next = cindex;
       }
     }
     node = next;
   }
 }
 
+bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                   Hit* hit, bool any CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
+  hit->t = ray->tmax;
+  hit->u = 0.0f;
+  hit->v = 0.0f;
+  hit->triangle = CLPT_INVALID_INDEX;
+  if (!clpt_ray_valid(ray)) return false;
+  Ray moved = *ray;
+  float shift, scale;
+  if (!clpt_reorigin(nodes, &moved, &shift, &scale)) return false;
+  hit->t = moved.tmax;
+  const bool found = clpt_traverse_from(nodes, tris, &moved, hit, any CLPT_FILTER_ARG CLPT_STACK_ARG);
+  if (shift != 0.0f || scale != 1.0f) hit->t = found ? (shift + hit->t) * scale : ray->tmax; /* back to its own t */
+  return found;
+}
+
 bool intersect_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
-                       Hit* hit CLPT_FILTER_PARAM) {
-  return clpt_traverse(nodes, tris, ray, hit, false CLPT_FILTER_ARG);
+                       Hit* hit CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
+  return clpt_traverse(nodes, tris, ray, hit, false CLPT_FILTER_ARG CLPT_STACK_ARG);
 }
 
 bool intersect_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
-                   const Ray* ray CLPT_FILTER_PARAM) {
+                   const Ray* ray CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
   Hit hit;
-  return clpt_traverse(nodes, tris, ray, &hit, true CLPT_FILTER_ARG);
+  return clpt_traverse(nodes, tris, ray, &hit, true CLPT_FILTER_ARG CLPT_STACK_ARG);
 }
 
 #endif /* CLPT_INTERSECT_CL */

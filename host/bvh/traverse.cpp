@@ -179,17 +179,82 @@ inline bool box(const RayPre& r, const BvhChild& c, float tbest, float* tnear) {
   return tn <= tf && tn < kInf;
 }
 
+// ---- Far origins (issue #7; the kernel's clpt_reorigin, which explains it) ----
+// An origin more than kFarRatio extents (L-inf) from the scene box is moved along the ray to just
+// before it, in steps that each gain ~2^20, before the traversal; the traversal runs from there in
+// (tmin - shift, tmax - shift) and adds shift back to t. Directions with max |d| > 2^64 are first
+// scaled by 2^-64 (t by 2^64, both exact), which keeps 1/d and the t's out of the denormals.
+constexpr float kFarRatio = 4096.0f;
+constexpr int kFarSteps = 16;
+
+float box_distance(const float p[3], const float lo[3], const float hi[3]) {
+  float m = 0.0f;
+  for (int i = 0; i < 3; ++i) m = std::fmax(m, std::fmax(std::fmax(lo[i] - p[i], p[i] - hi[i]), 0.0f));
+  return m;
+}
+
+// False when a far ray misses the box [lo, hi] (the scene's); otherwise *ray is the ray to traverse,
+// and its hit at t is at (*shift + t) · *scale on the caller's ray (shift 0 and scale 1 for every
+// ray that starts within kFarRatio extents and has max |d| <= 2^64).
+bool reorigin(const float lo[3], const float hi[3], HostRay* ray, float* shift, float* scale) {
+  *shift = 0.0f;
+  *scale = 1.0f;
+  if (std::fmax(std::fabs(ray->direction.x), std::fmax(std::fabs(ray->direction.y), std::fabs(ray->direction.z))) >
+      0x1p64f) {
+    ray->direction = ray->direction * 0x1p-64f;
+    ray->tmin = ray->tmin * 0x1p64f;
+    ray->tmax = ray->tmax * 0x1p64f;
+    *scale = 0x1p-64f;
+  }
+  const float extent = std::fmax(hi[0] - lo[0], std::fmax(hi[1] - lo[1], hi[2] - lo[2]));
+  float o[3] = {ray->origin.x, ray->origin.y, ray->origin.z};
+  if (!(box_distance(o, lo, hi) > kFarRatio * extent)) return true;
+  const float d[3] = {ray->direction.x, ray->direction.y, ray->direction.z};
+  const float dmax = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
+  const float tmin = ray->tmin, tmax = ray->tmax;
+  BvhChild root{};
+  root.min_x = lo[0], root.min_y = lo[1], root.min_z = lo[2];
+  root.max_x = hi[0], root.max_y = hi[1], root.max_z = hi[2];
+  float s = 0.0f;
+  for (int k = 0; k < kFarSteps; ++k) {
+    const RayPre r = setup(*ray);
+    float tn;
+    if (!box(r, root, ray->tmax, &tn)) return false;
+    const float step = tn - std::fmax(std::fabs(tn) * 0x1p-20f, extent / dmax);
+    if (!std::isfinite(step)) return false;
+    for (int i = 0; i < 3; ++i) o[i] = std::fma(step, d[i], o[i]);
+    ray->origin = glm::vec3(o[0], o[1], o[2]);
+    s = s + step;
+    ray->tmin = tmin - s;
+    ray->tmax = tmax - s;
+    if (!(box_distance(o, lo, hi) > 4.0f * extent)) break;
+  }
+  *shift = s;
+  return !std::isinf(o[0]) && !std::isinf(o[1]) && !std::isinf(o[2]) && ray->tmin < ray->tmax;
+}
+
+// The root box: the union of node 0's children (false when it has none).
+bool root_box(const Bvh& bvh, float lo[3], float hi[3]) {
+  bool any = false;
+  for (const BvhChild& c : bvh.nodes[0].child) {
+    if (c.index == CLPT_INVALID_INDEX) continue;
+    const float clo[3] = {c.min_x, c.min_y, c.min_z}, chi[3] = {c.max_x, c.max_y, c.max_z};
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = any ? std::fmin(lo[i], clo[i]) : clo[i];
+      hi[i] = any ? std::fmax(hi[i], chi[i]) : chi[i];
+    }
+    any = true;
+  }
+  return any;
+}
+
 // Nearest child first with an explicit stack of child slots (node·2 + child). Leaf children are
 // intersected when their parent is visited; a far child is pushed only when the near one is an
 // inner node, so a visit at inner level L (root 0) holds at most L entries and a push happens only
 // towards level ≤ depth: the stack never exceeds bvh.depth entries (bvh.h).
 template <bool kAny>
-bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
-              TraversalStats* stats) {
-  hit->t = ray.tmax;
-  hit->u = hit->v = 0.0f;
-  hit->triangle = CLPT_INVALID_INDEX;
-  if (!ray_valid(ray) || bvh.nodes.empty()) return false;
+bool traverse_from(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
+                   TraversalStats* stats) {
   const RayPre r = setup(ray);
 
   constexpr uint32_t kLocal = 128;
@@ -268,6 +333,22 @@ bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostR
   }
 }
 
+template <bool kAny>
+bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
+              TraversalStats* stats) {
+  hit->t = ray.tmax;
+  hit->u = hit->v = 0.0f;
+  hit->triangle = CLPT_INVALID_INDEX;
+  if (!ray_valid(ray) || bvh.nodes.empty()) return false;
+  HostRay local = ray;
+  float shift = 0.0f, scale = 1.0f, lo[3], hi[3];
+  if (root_box(bvh, lo, hi) && !reorigin(lo, hi, &local, &shift, &scale)) return false;
+  hit->t = local.tmax;
+  const bool found = traverse_from<kAny>(bvh, tris, local, hit, stats);
+  if (shift != 0.0f || scale != 1.0f) hit->t = found ? (shift + hit->t) * scale : ray.tmax;  // back to its own t
+  return found;
+}
+
 }  // namespace
 
 bool intersect_triangle(const HostRay& ray, const TriangleGeom& tri, HostHit* hit) {
@@ -292,10 +373,24 @@ HostHit intersect_brute_force(const std::vector<TriangleGeom>& triangles, const 
   HostHit hit;
   hit.t = ray.tmax;
   if (!ray_valid(ray)) return hit;
-  const RayPre r = setup(ray);
+  // The same far-origin step as the traversal, from the triangles' box (the BVH's root box when
+  // the BVH is built over the triangles' own bounds), so the two stay bit-identical for far rays.
+  float lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+  for (const TriangleGeom& t : triangles)
+    for (const clpt_float4& v : {t.v0, t.v1, t.v2}) {
+      const float p[3] = {v.x, v.y, v.z};
+      for (int i = 0; i < 3; ++i) lo[i] = std::fmin(lo[i], p[i]), hi[i] = std::fmax(hi[i], p[i]);
+    }
+  HostRay local = ray;
+  float shift = 0.0f, scale = 1.0f;
+  if (!triangles.empty() && !reorigin(lo, hi, &local, &shift, &scale)) return hit;
+  hit.t = local.tmax;
+  const RayPre r = setup(local);
+  bool found = false;
   for (uint32_t i = 0; i < triangles.size(); ++i) {
-    if (triangle(r, triangles[i], hit.t, &hit)) hit.triangle = i;
+    if (triangle(r, triangles[i], hit.t, &hit)) hit.triangle = i, found = true;
   }
+  if (shift != 0.0f || scale != 1.0f) hit.t = found ? (shift + hit.t) * scale : ray.tmax;
   return hit;
 }
 

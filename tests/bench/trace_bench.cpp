@@ -2,7 +2,16 @@
 // (kernels/tests/traverse_test.cl): rays are generated once, uploaded, and traced repeatedly;
 // the time is the device's (OpenCL profiling events), so it excludes transfers.
 //
-//   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N] SCENE...
+//   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
+//                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N] SCENE...
+//
+// Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
+// of -D build options and launch parameters; `--variants all` measures every one of them, one row per
+// scene and variant, and checks that each returns exactly the same closest hits (t bit for bit,
+// triangle) and any-hit answers as `base` for every ray (exact ties in t may legitimately go to
+// another triangle when the visit order changes; they are counted too). `--define X=Y` (repeatable,
+// with `--wg N` for the work-group size) adds a variant named `custom` with those options.
+// `--quick`: 1 launch per set instead of 5, at 960x540.
 //
 // Ray sets: primary (the scene camera, one ray per pixel centre), shadow (any-hit, from the primary
 // hit points towards the sun direction or (0.4, 1, 0.6)), incoherent (closest-hit, cosine-
@@ -24,6 +33,33 @@
 
 namespace {
 
+// A traversal variant: build options appended to the baseline's and how it is launched.
+struct Variant {
+  std::string name;
+  std::string defines;      // appended to the build options
+  size_t local_size = 0;    // 0: the driver picks
+  uint32_t groups_per_cu = 0;  // persistent threads: work-groups per compute unit (0: one work-item per ray)
+};
+
+std::vector<Variant> all_variants() {
+  return {
+      {"base", "", 0, 0},
+      {"wg32", "", 32, 0},
+      {"wg64", "", 64, 0},
+      {"wg128", "", 128, 0},
+      {"wg256", "", 256, 0},
+      {"persistent", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16},
+      {"persistent_b4", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_BATCH=4 -DCLPT_TRAV_WG=64", 64, 16},
+      {"lstack64", " -DCLPT_TRAV_STACK_LOCAL -DCLPT_TRAV_WG=64", 64, 0},
+      {"lstack32", " -DCLPT_TRAV_STACK_LOCAL -DCLPT_TRAV_WG=32", 32, 0},
+      {"tnear", " -DCLPT_TRAV_STACK_TNEAR", 0, 0},
+      {"tnear_wg64", " -DCLPT_TRAV_STACK_TNEAR", 64, 0},
+      {"dirorder", " -DCLPT_TRAV_ORDER_DIR", 0, 0},
+      {"persistent_lstack", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_LOCAL -DCLPT_TRAV_WG=64", 64, 16},
+      {"persistent_tnear", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRAV_WG=64", 64, 16},
+  };
+}
+
 struct Traced {
   double seconds_best = 0.0;
   std::vector<HitRecord> hits;
@@ -37,7 +73,7 @@ double event_seconds(cl_event e) {
   return double(t1 - t0) * 1e-9;
 }
 
-Traced trace(const clpt::DeviceQueue& q, cl_program program, const clpt::DeviceBuffer& nodes,
+Traced trace(const clpt::DeviceQueue& q, cl_program program, const Variant& v, const clpt::DeviceBuffer& nodes,
              const clpt::DeviceBuffer& tris, const std::vector<RayRecord>& rays, bool any, int reps) {
   Traced out;
   cl_int err;
@@ -49,12 +85,22 @@ Traced trace(const clpt::DeviceQueue& q, cl_program program, const clpt::DeviceB
                         rays.data(), "rays");
   clpt::DeviceBuffer ob(q.context(), CL_MEM_WRITE_ONLY, n * (any ? sizeof(uint32_t) : sizeof(HitRecord)),
                         nullptr, "results");
+  clpt::DeviceBuffer cb(q.context(), CL_MEM_READ_WRITE, sizeof(uint32_t), nullptr, "ray counter");
   uint32_t count = uint32_t(n);
-  clpt::set_kernel_args(k, name, nodes.get(), tris.get(), rb.get(), ob.get(), count);
+  clpt::set_kernel_args(k, name, nodes.get(), tris.get(), rb.get(), ob.get(), count, cb.get());
+  // Persistent threads: a fixed number of work-groups; otherwise one work-item per ray, rounded up to
+  // whole work-groups (the kernel skips i >= count).
+  size_t global = n;
+  const size_t* local = v.local_size ? &v.local_size : nullptr;
+  if (v.groups_per_cu) global = size_t(q.device().info.compute_units) * v.groups_per_cu * v.local_size;
+  else if (v.local_size) global = (n + v.local_size - 1) / v.local_size * v.local_size;
   out.seconds_best = 1e30;
   for (int r = 0; r < reps + 1; ++r) {  // the first launch is a warm-up
+    const uint32_t zero = 0;
+    clpt::check_cl(clEnqueueWriteBuffer(q.queue(), cb.get(), CL_TRUE, 0, sizeof(zero), &zero, 0, nullptr, nullptr),
+                   "clEnqueueWriteBuffer", "resetting the ray counter");
     cl_event e;
-    clpt::check_cl(clEnqueueNDRangeKernel(q.queue(), k, 1, nullptr, &n, nullptr, 0, nullptr, &e),
+    clpt::check_cl(clEnqueueNDRangeKernel(q.queue(), k, 1, nullptr, &global, local, 0, nullptr, &e),
                    "clEnqueueNDRangeKernel", name);
     clpt::check_cl(clWaitForEvents(1, &e), "clWaitForEvents", name);
     if (r > 0) out.seconds_best = std::min(out.seconds_best, event_seconds(e));
@@ -85,45 +131,117 @@ float offset_component(float p, float n) {
   return std::fabs(p) < 1.0f / 32.0f ? p + n / 65536.0f : p_i;
 }
 
+// Rays whose closest hit differs from the reference's: triangle, or t bit for bit.
+size_t hit_mismatches(const std::vector<HitRecord>& a, const std::vector<HitRecord>& b) {
+  size_t m = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    m += a[i].triangle != b[i].triangle || std::memcmp(&a[i].t, &b[i].t, sizeof(float)) != 0;
+  return m;
+}
+size_t any_mismatches(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
+  size_t m = 0;
+  for (size_t i = 0; i < a.size(); ++i) m += (a[i] != 0) != (b[i] != 0);
+  return m;
+}
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
+               "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
+               "                        [--wg N] SCENE...\nvariants:");
+  for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
+  std::fprintf(stderr, "\n");
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string device = "";
   uint32_t width = 1920, height = 1080;
   int reps = 5;
-  std::vector<std::string> scenes;
+  bool quick = false, size_given = false, reps_given = false;
+  std::vector<std::string> scenes, names;
+  Variant custom{"custom", "", 0, 0};
+  bool have_custom = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];
-    else if (a == "--width" && i + 1 < argc) width = uint32_t(std::atoi(argv[++i]));
-    else if (a == "--height" && i + 1 < argc) height = uint32_t(std::atoi(argv[++i]));
-    else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-    else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N] SCENE...\n");
-      return 2;
-    } else scenes.push_back(a);
+    else if (a == "--width" && i + 1 < argc) width = uint32_t(std::atoi(argv[++i])), size_given = true;
+    else if (a == "--height" && i + 1 < argc) height = uint32_t(std::atoi(argv[++i])), size_given = true;
+    else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
+    else if (a == "--quick") quick = true;
+    else if (a == "--variant" && i + 1 < argc) names.push_back(argv[++i]);
+    else if (a == "--variants" && i + 1 < argc) {
+      std::string list = argv[++i];
+      if (list == "all") {
+        for (const Variant& v : all_variants()) names.push_back(v.name);
+      } else {
+        for (size_t p = 0; p <= list.size();) {
+          size_t c = list.find(',', p);
+          if (c == std::string::npos) c = list.size();
+          if (c > p) names.push_back(list.substr(p, c - p));
+          p = c + 1;
+        }
+      }
+    } else if (a == "--define" && i + 1 < argc) custom.defines += std::string(" -D") + argv[++i], have_custom = true;
+    else if (a == "--wg" && i + 1 < argc) custom.local_size = size_t(std::atoi(argv[++i])), have_custom = true;
+    else if (!a.empty() && a[0] == '-') return usage();
+    else scenes.push_back(a);
   }
+  if (quick) {
+    if (!reps_given) reps = 1;
+    if (!size_given) width = 960, height = 540;
+  }
+  // The variants to run: base first (the reference of the hit check), each once.
+  std::vector<Variant> variants;
+  auto add = [&](const Variant& v) {
+    for (const Variant& w : variants)
+      if (w.name == v.name) return;
+    variants.push_back(v);
+  };
+  add(all_variants().front());
+  for (const std::string& n : names) {
+    bool found = false;
+    for (const Variant& v : all_variants())
+      if (v.name == n) add(v), found = true;
+    if (!found) {
+      std::fprintf(stderr, "clpt_trace_bench: unknown variant '%s'\n", n.c_str());
+      return usage();
+    }
+  }
+  if (have_custom) add(custom);
   try {
     auto devices = clpt::enumerate_devices();
     const clpt::DeviceEntry& dev = devices.at(clpt::select_device(devices, device));
     clpt::DeviceQueue q(dev);
-    std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s)\n\n",
-                width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version);
-    std::printf("| scene | triangles | BVH depth | primary Mrays/s | shadow (any-hit) Mrays/s | incoherent Mrays/s | primary hit %% |\n");
-    std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+    std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
+                width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
+    if (variants.size() > 1) {
+      std::printf("variants:");
+      for (const Variant& v : variants)
+        std::printf(" %s = [%s%s%s]", v.name.c_str(), v.defines.empty() ? "" : v.defines.c_str() + 1,
+                    v.local_size ? (v.defines.empty() ? "wg " : ", wg ") : "",
+                    v.local_size ? std::to_string(v.local_size).c_str() : "");
+      std::printf("\n\nmismatches: rays whose closest hit (triangle, t bit for bit) or any-hit answer differs from base's\n\n");
+    }
+    std::printf("| scene | triangles | BVH depth | variant | primary Mrays/s | shadow (any-hit) Mrays/s | incoherent Mrays/s | primary hit %% | mismatches primary / shadow / incoherent |\n");
+    std::printf("|---|---:|---:|---|---:|---:|---:|---:|---:|\n");
+    std::fflush(stdout);
     clpt::KernelSources sources = clpt::KernelSources::embedded();
+    // incoherent Mrays/s of each variant summed over the scenes, for the summary.
+    std::vector<double> sum_primary(variants.size()), sum_shadow(variants.size()), sum_bounce(variants.size());
+    size_t total_mismatches = 0;
     for (const std::string& path : scenes) {
       clpt::Scene scene = clpt::load_gltf_file(path);
       clpt::PackedScene packed = clpt::pack_scene(scene);
-      std::string src = sources.preprocess("tests/traverse_test.cl");
-      clpt::ProgramBuildInfo info;
-      cl_program program = clpt::build_program(
-          q.context(), dev, src, "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1),
-          "", sources, &info);
+      std::string src = sources.preprocess("tests/traverse_variants.cl");
+      const std::string base_options = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);
       clpt::DeviceBuffer nodes(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                                packed.nodes.size() * sizeof(BvhNode), packed.nodes.data(), "nodes");
       clpt::DeviceBuffer tris(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                               packed.triangles.size() * sizeof(TriangleGeom), packed.triangles.data(), "triangles");
+      std::string name = path.substr(path.find_last_of('/') + 1);
 
       // ---- Primary rays ----
       Camera cam = clpt::make_camera(scene.camera, width, height);
@@ -136,42 +254,68 @@ int main(int argc, char** argv) {
           glm::vec3 d = glm::normalize(v3(cam.forward) + sx * v3(cam.right) + sy * v3(cam.up));
           primary.push_back(RayRecord{cam.position, clpt_float4{d.x, d.y, d.z, INFINITY}});
         }
-      Traced tp = trace(q, program, nodes, tris, primary, false, reps);
-
-      // ---- Secondary rays from the primary hits ----
-      glm::vec3 sun = scene.has_sun ? scene.sun.direction : glm::normalize(glm::vec3(0.4f, 1.0f, 0.6f));
-      std::mt19937 rng(7);
-      std::uniform_real_distribution<float> u01(0.0f, 1.0f);
       std::vector<RayRecord> shadow, bounce;
       size_t hits = 0;
-      for (size_t i = 0; i < primary.size(); ++i) {
-        const HitRecord& h = tp.hits[i];
-        if (h.triangle == CLPT_INVALID_INDEX) continue;
-        ++hits;
-        const TriangleGeom& g = packed.triangles[h.triangle];
-        glm::vec3 p = (1.0f - h.u - h.v) * v3(g.v0) + h.u * v3(g.v1) + h.v * v3(g.v2);
-        glm::vec3 n = glm::normalize(glm::cross(v3(g.v1) - v3(g.v0), v3(g.v2) - v3(g.v0)));
-        if (glm::dot(n, v3(primary[i].direction)) > 0.0f) n = -n;
-        glm::vec3 o(offset_component(p.x, n.x), offset_component(p.y, n.y), offset_component(p.z, n.z));
-        shadow.push_back(RayRecord{clpt_float4{o.x, o.y, o.z, 0.0f}, clpt_float4{sun.x, sun.y, sun.z, INFINITY}});
-        // Cosine-weighted direction about n.
-        glm::vec3 t = std::fabs(n.x) > 0.5f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
-        glm::vec3 b1 = glm::normalize(glm::cross(n, t)), b2 = glm::cross(n, b1);
-        float r = std::sqrt(u01(rng)), phi = 6.2831853f * u01(rng);
-        glm::vec3 d = r * std::cos(phi) * b1 + r * std::sin(phi) * b2 + std::sqrt(std::max(0.0f, 1.0f - r * r)) * n;
-        bounce.push_back(RayRecord{clpt_float4{o.x, o.y, o.z, 0.0f}, clpt_float4{d.x, d.y, d.z, INFINITY}});
+      Traced ref_p, ref_s, ref_b;
+      for (size_t vi = 0; vi < variants.size(); ++vi) {
+        const Variant& v = variants[vi];
+        clpt::ProgramBuildInfo info;
+        cl_program program = clpt::build_program(q.context(), dev, src, base_options + v.defines, "", sources, &info);
+        Traced tp = trace(q, program, v, nodes, tris, primary, false, reps);
+        if (vi == 0) {
+          // ---- Secondary rays from base's primary hits (every variant traces the same rays) ----
+          glm::vec3 sun = scene.has_sun ? scene.sun.direction : glm::normalize(glm::vec3(0.4f, 1.0f, 0.6f));
+          std::mt19937 rng(7);
+          std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+          for (size_t i = 0; i < primary.size(); ++i) {
+            const HitRecord& h = tp.hits[i];
+            if (h.triangle == CLPT_INVALID_INDEX) continue;
+            ++hits;
+            const TriangleGeom& g = packed.triangles[h.triangle];
+            glm::vec3 p = (1.0f - h.u - h.v) * v3(g.v0) + h.u * v3(g.v1) + h.v * v3(g.v2);
+            glm::vec3 n = glm::normalize(glm::cross(v3(g.v1) - v3(g.v0), v3(g.v2) - v3(g.v0)));
+            if (glm::dot(n, v3(primary[i].direction)) > 0.0f) n = -n;
+            glm::vec3 o(offset_component(p.x, n.x), offset_component(p.y, n.y), offset_component(p.z, n.z));
+            shadow.push_back(RayRecord{clpt_float4{o.x, o.y, o.z, 0.0f}, clpt_float4{sun.x, sun.y, sun.z, INFINITY}});
+            // Cosine-weighted direction about n.
+            glm::vec3 t = std::fabs(n.x) > 0.5f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
+            glm::vec3 b1 = glm::normalize(glm::cross(n, t)), b2 = glm::cross(n, b1);
+            float r = std::sqrt(u01(rng)), phi = 6.2831853f * u01(rng);
+            glm::vec3 d = r * std::cos(phi) * b1 + r * std::sin(phi) * b2 + std::sqrt(std::max(0.0f, 1.0f - r * r)) * n;
+            bounce.push_back(RayRecord{clpt_float4{o.x, o.y, o.z, 0.0f}, clpt_float4{d.x, d.y, d.z, INFINITY}});
+          }
+        }
+        Traced ts, tb;
+        if (!shadow.empty()) {
+          ts = trace(q, program, v, nodes, tris, shadow, true, reps);
+          tb = trace(q, program, v, nodes, tris, bounce, false, reps);
+        }
+        clReleaseProgram(program);
+        double ps = double(primary.size()) / tp.seconds_best / 1e6;
+        double ss = shadow.empty() ? 0.0 : double(shadow.size()) / ts.seconds_best / 1e6;
+        double bs = shadow.empty() ? 0.0 : double(bounce.size()) / tb.seconds_best / 1e6;
+        sum_primary[vi] += ps, sum_shadow[vi] += ss, sum_bounce[vi] += bs;
+        std::string check = "(reference)";
+        if (vi == 0) {
+          ref_p = std::move(tp), ref_s = std::move(ts), ref_b = std::move(tb);
+        } else {
+          const size_t mp = hit_mismatches(tp.hits, ref_p.hits), ms = any_mismatches(ts.occluded, ref_s.occluded),
+                       mb = hit_mismatches(tb.hits, ref_b.hits);
+          total_mismatches += mp + ms + mb;
+          check = std::to_string(mp) + " / " + std::to_string(ms) + " / " + std::to_string(mb);
+        }
+        std::printf("| %s | %zu | %u | %s | %.1f | %.1f | %.1f | %.1f | %s |\n", name.c_str(), packed.triangles.size(),
+                    packed.bvh_depth, v.name.c_str(), ps, ss, bs, 100.0 * hits / primary.size(), check.c_str());
+        std::fflush(stdout);
       }
-      double ps = double(primary.size()) / tp.seconds_best / 1e6;
-      double ss = 0.0, bs = 0.0;
-      if (!shadow.empty()) {
-        ss = double(shadow.size()) / trace(q, program, nodes, tris, shadow, true, reps).seconds_best / 1e6;
-        bs = double(bounce.size()) / trace(q, program, nodes, tris, bounce, false, reps).seconds_best / 1e6;
-      }
-      std::string name = path.substr(path.find_last_of('/') + 1);
-      std::printf("| %s | %zu | %u | %.1f | %.1f | %.1f | %.1f |\n", name.c_str(), packed.triangles.size(),
-                  packed.bvh_depth, ps, ss, bs, 100.0 * hits / primary.size());
-      std::fflush(stdout);
-      clReleaseProgram(program);
+    }
+    if (variants.size() > 1) {
+      std::printf("\n| variant | primary / base | shadow / base | incoherent / base |\n|---|---:|---:|---:|\n");
+      for (size_t vi = 0; vi < variants.size(); ++vi)
+        std::printf("| %s | %.3f | %.3f | %.3f |\n", variants[vi].name.c_str(), sum_primary[vi] / sum_primary[0],
+                    sum_shadow[0] > 0 ? sum_shadow[vi] / sum_shadow[0] : 0.0,
+                    sum_bounce[0] > 0 ? sum_bounce[vi] / sum_bounce[0] : 0.0);
+      std::printf("\n(ratios of Mrays/s summed over the scenes)\ntotal mismatches vs base: %zu\n", total_mismatches);
     }
   } catch (const clpt::Error& e) {
     std::fprintf(stderr, "clpt_trace_bench: %s\n", e.what());

@@ -4,12 +4,15 @@
 // reference. Invalid rays (kernels/intersect.cl: a non-finite origin or direction, a zero direction
 // or !(tmin < tmax)) must terminate with no hit. Valid but extreme rays must terminate and agree
 // with the host reference (a ray from (−FLT_MAX, y, z) along +x does hit the scene, at t ≈ FLT_MAX:
-// that is the right answer for a finite ray, so "no hit" is required of invalid rays only). ctest
-// asserts termination and those answers; the long run (CLPT_STRESS_LONG=1) also asserts that a
-// batch of hostile rays costs at most 2.5× a batch of normal rays of the same count (device time,
-// OpenCL profiling events, best of 3): see OverflowingSlabsDoNotWalkTheWholeTree for the overflow case.
+// that is the right answer for a finite ray, so "no hit" is required of invalid rays only). Both
+// tests assert termination, those answers, and that hostile rays cost at most 2.5× normal rays, per
+// category and mixed, in work: inner nodes visited + triangles tested per ray on the host reference
+// traversal (clpt::TraversalStats), whose box and triangle tests are the kernel's operations, so the
+// bound is deterministic. Device time (OpenCL profiling events) is printed, never asserted: it is
+// noisy on a shared machine, and on a CPU denormal arithmetic alone can cost several times more.
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <random>
 
@@ -126,6 +129,16 @@ std::vector<RayRecord> normal_rays(const std::vector<glm::vec3>& p, const std::v
   return rays;
 }
 
+// Work per ray on the host reference traversal: inner nodes visited + triangles tested.
+double work(const stress::TraceScene& sc, const std::vector<RayRecord>& rays, bool any) {
+  clpt::TraversalStats st;
+  for (const RayRecord& rr : rays) {
+    if (any) clpt::intersect_any(sc.bvh, sc.tris, stress::host_ray(rr), &st);
+    else clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rr), &st);
+  }
+  return rays.empty() ? 0.0 : double(st.triangles + st.nodes) / double(rays.size());
+}
+
 // Hit or miss alike, and the same t up to a few ulps: the kernel is built like the renderer's,
 // without -cl-fp32-correctly-rounded-divide-sqrt, and NVIDIA's default division is not exact.
 bool same_hit(const HitRecord& d, const clpt::HostHit& h) {
@@ -147,13 +160,16 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
   dev->any(normal, &t_any, reps);
   std::printf("## Hostile rays: %zu rays per batch, device time best of %d (device: %s)\n\n", n, reps,
               dev->name().c_str());
-  std::printf("normal rays: closest %.3f ms, any %.3f ms\n\n", 1e3 * t_closest, 1e3 * t_any);
-  stress::print_row({"rays", "hits (device)", "device ≠ host", "closest / normal", "any / normal"});
-  stress::print_row({"---", "---:", "---:", "---:", "---:"});
+  const double w_closest = work(sc, normal, false), w_any = work(sc, normal, true);
+  std::printf("normal rays: closest %.3f ms, any %.3f ms; work (nodes + triangles) per ray: closest %.1f, any %.1f\n\n",
+              1e3 * t_closest, 1e3 * t_any, w_closest, w_any);
+  stress::print_row({"rays", "hits (device)", "device ≠ host", "time closest / normal", "time any / normal",
+                     "work closest / normal", "work any / normal"});
+  stress::print_row({"---", "---:", "---:", "---:", "---:", "---:", "---:"});
   std::vector<RayRecord> mixed;
   std::mt19937 rng(11);
   const std::vector<Category> cats = categories();
-  double worst_ratio = 0.0;
+  double worst_ratio = 0.0, worst_work = 0.0;
   for (const Category& c : cats) {
     std::vector<RayRecord> rays;
     for (const RayRecord& r : normal) rays.push_back(c.make(r, rng));
@@ -176,22 +192,24 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
     } else {
       EXPECT_EQ(mismatch, 0u) << c.name;
     }
+    const double wc = work(sc, rays, false) / w_closest, wa = work(sc, rays, true) / w_any;
+    EXPECT_LE(wc, 2.5) << c.name << ": closest-hit work per ray / normal";
+    EXPECT_LE(wa, 2.5) << c.name << ": any-hit work per ray / normal";
     worst_ratio = std::max({worst_ratio, tc / t_closest, ta / t_any});
+    worst_work = std::max({worst_work, wc, wa});
     stress::print_row({c.name, std::to_string(hit), std::to_string(mismatch), stress::fmt("%.2f", tc / t_closest),
-                       stress::fmt("%.2f", ta / t_any)});
+                       stress::fmt("%.2f", ta / t_any), stress::fmt("%.2f", wc), stress::fmt("%.2f", wa)});
   }
   double tc = 0, ta = 0;
   dev->closest(mixed, &tc, reps);
   dev->any(mixed, &ta, reps);
+  const double wc = work(sc, mixed, false) / w_closest, wa = work(sc, mixed, true) / w_any;
   stress::print_row({"**all of the above, mixed**", "", "", stress::fmt("%.2f", tc / t_closest),
-                     stress::fmt("%.2f", ta / t_any)});
-  std::printf("\nworst single-category ratio %.2f\n", worst_ratio);
-  // Timings are noisy on a shared CI machine: only the long (benchmark) run asserts them.
-  if (stress::long_mode()) {
-    EXPECT_LE(tc / t_closest, 2.5);
-    EXPECT_LE(ta / t_any, 2.5);
-    EXPECT_LE(worst_ratio, 2.5);
-  }
+                     stress::fmt("%.2f", ta / t_any), stress::fmt("%.2f", wc), stress::fmt("%.2f", wa)});
+  std::printf("\nworst single-category ratio: time %.2f, work %.2f\n", worst_ratio, worst_work);
+  // The bound of issue #7, on the deterministic work count (device time is printed only).
+  EXPECT_LE(wc, 2.5) << "mixed batch, closest-hit work per ray / normal";
+  EXPECT_LE(wa, 2.5) << "mixed batch, any-hit work per ray / normal";
 }
 
 // Fixed bug: a finite ray whose slab distances all overflow to +Inf passed every box test (tn = tf =
@@ -202,10 +220,10 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
 // host/bvh/traverse.cpp box) now also require tn < +Inf. The deterministic check counts the work on
 // the host reference traversal, whose box and triangle tests are the kernel's operations; the
 // device time ratio is printed, and asserted by the long (benchmark) run only.
-// Related, not fixed: rays from ~1e30 away (61× / 95×) and rays whose hit lies near FLT_MAX (14×,
-// the cull bound tbest·(1 + 2^-16) overflows) collapse every box to the same t; advancing such a
-// ray's origin to the root box's entry before the traversal (and adding that distance back to t)
-// would restore the culling.
+// Fixed later: rays from ~1e30 away (61× / 95×) and rays whose hit lies near FLT_MAX (14×, the cull
+// bound tbest·(1 + 2^-16) overflows) collapsed every box to the same t. An origin more than 4096
+// scene extents from the root box is now moved along the ray to just before it (clpt_reorigin /
+// reorigin, t offset added back), which restores the culling; FarOriginsAreMovedToTheScene.
 TEST(HostileRays, OverflowingSlabsDoNotWalkTheWholeTree) {
   STRESS_REQUIRE_DEVICE();
   std::vector<glm::vec3> p;
@@ -220,22 +238,8 @@ TEST(HostileRays, OverflowingSlabsDoNotWalkTheWholeTree) {
   for (RayRecord& r : tiny)
     r.direction = clpt_float4{std::copysign(1e-45f, r.direction.x), std::copysign(1e-45f, r.direction.y),
                               std::copysign(1e-45f, r.direction.z), INFINITY};
-  // Work per ray on the host reference traversal: triangles tested and nodes visited.
-  auto work = [&](const std::vector<RayRecord>& rays, bool any) {
-    clpt::TraversalStats st;
-    for (const RayRecord& rr : rays) {
-      clpt::HostRay hr;
-      hr.origin = {rr.origin.x, rr.origin.y, rr.origin.z};
-      hr.direction = {rr.direction.x, rr.direction.y, rr.direction.z};
-      hr.tmin = rr.origin.w;
-      hr.tmax = rr.direction.w;
-      if (any) clpt::intersect_any(sc.bvh, sc.tris, hr, &st);
-      else clpt::intersect_closest(sc.bvh, sc.tris, hr, &st);
-    }
-    return double(st.triangles + st.nodes) / double(rays.size());
-  };
   for (bool any : {false, true}) {
-    const double w_normal = work(normal, any), w_far = work(far, any), w_tiny = work(tiny, any);
+    const double w_normal = work(sc, normal, any), w_far = work(sc, far, any), w_tiny = work(sc, tiny, any);
     std::printf("%s: nodes + triangles per ray: normal %.1f, origin +FLT_MAX %.1f, denormal direction %.1f\n",
                 any ? "any hit" : "closest hit", w_normal, w_far, w_tiny);
     EXPECT_LE(w_far, 2.5 * w_normal) << (any ? "any hit" : "closest hit");
@@ -247,9 +251,57 @@ TEST(HostileRays, OverflowingSlabsDoNotWalkTheWholeTree) {
   dev->closest(tiny, &t_tiny, 5);
   std::printf("closest-hit device time / normal rays: origin +FLT_MAX %.2f, denormal direction %.2f\n",
               t_far / t_normal, t_tiny / t_normal);
-  if (stress::long_mode()) {
-    EXPECT_LE(t_far / t_normal, 2.5);
-    EXPECT_LE(t_tiny / t_normal, 2.5);
+}
+
+// Far origins (clpt_reorigin): a ray from far away along a normal ray's line finds the hit the
+// normal ray finds (the re-origined traversal is exact near the scene, up to the ulp of the far t),
+// brute force agrees with the BVH bit for bit, and the work stays that of a normal ray. Normal rays
+// (origins within 4096 extents) are not touched: their results are those of the plain traversal.
+TEST(HostileRays, FarOriginsAreMovedToTheScene) {
+  STRESS_REQUIRE_DEVICE();
+  std::vector<glm::vec3> p;
+  std::vector<glm::uvec3> t;
+  stress::TraceScene sc = scene(&p, &t);
+  dev->load(sc);
+  std::vector<RayRecord> normal = normal_rays(p, t, 1 << 12, 5);
+  for (float dist : {1e6f, 1e12f, 1e20f, 1e30f}) {
+    std::vector<RayRecord> far = normal;
+    for (RayRecord& r : far) {
+      const glm::vec3 o = stress::v3(r.origin), d = stress::v3(r.direction);
+      r.origin = stress::f4(o - dist * d, 0.0f);
+      r.direction.w = FLT_MAX;
+    }
+    const std::vector<HitRecord> hits = dev->closest(far);
+    const std::vector<uint32_t> any = dev->any(far);
+    size_t same_triangle = 0, normal_hits = 0, device_host = 0, brute = 0;
+    for (size_t i = 0; i < far.size(); ++i) {
+      const clpt::HostRay hr = stress::host_ray(far[i]);
+      const clpt::HostHit h = clpt::intersect_closest(sc.bvh, sc.tris, hr);
+      device_host += !same_hit(hits[i], h) || (any[i] != 0) != (h.triangle != CLPT_INVALID_INDEX);
+      if (i % 8 == 0) {
+        const clpt::HostHit b = clpt::intersect_brute_force(sc.tris, hr);
+        brute += b.triangle != h.triangle || std::memcmp(&b.t, &h.t, sizeof(float)) != 0;
+      }
+      // The same line from its old origin, as a line (tmin = −Inf): its first hit.
+      RayRecord line = normal[i];
+      line.origin.w = -INFINITY;
+      line.direction.w = INFINITY;
+      const clpt::HostHit n = clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(line));
+      if (n.triangle == CLPT_INVALID_INDEX) continue;
+      ++normal_hits;
+      same_triangle += h.triangle == n.triangle;
+    }
+    const double w = work(sc, far, false) / work(sc, normal, false);
+    // The far origin itself is rounded to ulp(dist) ≈ dist·6e-8, so only the nearer ones still lie
+    // on the near ray's line to within the triangles' size.
+    std::printf("origin %.0e away: %zu / %zu rays hit the near line's first triangle; work / normal %.2f\n",
+                double(dist), same_triangle, normal_hits, w);
+    EXPECT_EQ(device_host, 0u) << dist;
+    EXPECT_EQ(brute, 0u) << dist;
+    EXPECT_LE(w, 2.5) << dist;
+    if (dist <= 1e6f) {
+      EXPECT_GE(double(same_triangle), 0.5 * double(normal_hits)) << dist;
+    }
   }
 }
 
