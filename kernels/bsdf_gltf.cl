@@ -41,6 +41,20 @@
  * checks that identity). Cycles' Principled BSDF, the reference renderer here, also scales by
  * albedo tables.
  *
+ * KHR_materials_ior and KHR_materials_specular (CLPT_HAS_SPECULAR; without it the code above, with
+ * its constants, is what compiles): the dielectric layer's Fresnel becomes, per the extensions,
+ *   F_d = s·(F0 + (1 − F0)(1 − |V·H|)^5),  F0 = min(((ior − 1)/(ior + 1))²·specularColor, 1),
+ *   s = specular (specularFactor × texture A; it is the layer's F90 and scales its F0), and the
+ *   diffuse base is weighted by 1 − max3(F_d) (the extension's "max_value"; Schlick's F is
+ *   increasing in F0, so max3(F_d) = s·Schlick(max3(F0))). Material.specular holds the factors
+ *   (host/scene/pack.cpp), material.cl multiplies the textures in (CLPT_HAS_SPECULAR_TEXTURES).
+ * Compensation stays exact for any F0: the layer is scaled by 1 + F0·k as above (per channel),
+ * its compensated albedo s·Es(F0, μ) is a quadratic in F0, evaluated from the F0 = 0 and 1/2
+ * tables (Lagrange through 0, 1/2, 1; the generator explains it), and the base is weighted by
+ *   (1 − s·Es(F0m, μo))(1 − s·Es(F0m, μi)) / (1 − s·EsAvg(F0m)),  F0m = max3(F0),
+ * so a dielectric with a grey F0 and white base reflects exactly s·Es + (1 − s·Es) = 1, and a
+ * coloured F0 reflects ≤ 1 in every channel.
+ *
  * Contract (one place, DESIGN.md): bsdf_eval returns f·|N·L| and the pdf of bsdf_sample choosing
  * that direction (solid angle); bsdf_sample returns the direction, its pdf and the weight
  * f·|N·L|/pdf. Both work in world space around the shading normal n, which the caller has turned to
@@ -57,6 +71,10 @@
 
 #include "common.h"
 #include "generated/ms_tables.h"
+
+#if defined(CLPT_HAS_SPECULAR_TEXTURES) && !defined(CLPT_HAS_SPECULAR)
+#define CLPT_HAS_SPECULAR /* a texture varies the layer: the general code */
+#endif
 
 /* Below this α the GGX lobe is numerically a mirror: keep α² representable and D finite. */
 #define CLPT_MIN_ALPHA 1.0e-3f
@@ -129,6 +147,29 @@ float ms_espec(float cos_theta, float roughness) {
 }
 float ms_espec_avg(float roughness) { return ms_row(clpt_ms_espec_avg, roughness); }
 
+#ifdef CLPT_HAS_SPECULAR
+/* Any F0 (KHR_materials_ior / _specular): Es(F0) = L0(F0)·Es0 + Lh(F0)·Esh + L1(F0), the Lagrange
+ * weights of F0 = 0, 1/2, 1 (host/tools/gen_ms_tables.cpp), applied alike to the directional
+ * albedos and to their averages. */
+float ms_espec0(float cos_theta, float roughness) { return ms_table(clpt_ms_espec0, cos_theta, roughness); }
+float ms_espech(float cos_theta, float roughness) { return ms_table(clpt_ms_espech, cos_theta, roughness); }
+float ms_espec0_avg(float roughness) { return ms_row(clpt_ms_espec0_avg, roughness); }
+float ms_espech_avg(float roughness) { return ms_row(clpt_ms_espech_avg, roughness); }
+
+/* (L0, Lh, L1) at F0 = f. */
+float3 ms_f0_weights(float f) {
+  return (float3)((2.0f * f - 1.0f) * (f - 1.0f), 4.0f * f * (1.0f - f), f * (2.0f * f - 1.0f));
+}
+
+/* Es from the weights w of one F0 and the two tables' values (or averages) e0, eh. */
+float ms_espec_mix(float3 w, float e0, float eh) { return w.x * e0 + w.y * eh + w.z; }
+
+/* Es per channel of an rgb F0. */
+float3 ms_espec_rgb(float3 f, float e0, float eh) {
+  return (2.0f * f - 1.0f) * (f - 1.0f) * e0 + 4.0f * f * (1.0f - f) * eh + f * (2.0f * f - 1.0f);
+}
+#endif
+
 /* ---- Per-(material, wo) setup shared by eval and sample ---- */
 
 typedef struct GltfLobes {
@@ -142,6 +183,13 @@ typedef struct GltfLobes {
   float es_o;      /* compensation: Es(μo) */
   float diffuse_norm; /* compensation: (1 − Es(μo)) / (1 − EsAvg) */
   float p_spec;    /* probability of sampling the visible-normal lobe */
+#ifdef CLPT_HAS_SPECULAR
+  float3 f0;       /* dielectric layer: Schlick F0 = min(F0(ior)·specularColor, 1) */
+  float specular;  /* dielectric layer: its F90, the scale of its F (KHR_materials_specular) */
+  float f0_max;    /* max3(f0): the base gets what the strongest channel leaves */
+  float3 w_max;    /* compensation: Lagrange weights of f0_max (ms_f0_weights) */
+  float es_layer;  /* compensation: luminance of the layer's albedo s·Es(F0, μo) (sampling) */
+#endif
 } GltfLobes;
 
 /* Probability of sampling the specular lobe: its albedo against the diffuse albedo at the view
@@ -154,6 +202,25 @@ float gltf_specular_probability(const GltfLobes* l) {
   float3 base = l->base;
   float fw = schlick_weight(l->n_dot_v);
   float ws, wd;
+#ifdef CLPT_HAS_SPECULAR
+  /* The same estimates with the material's layer (es_o is s·Es(F0m, μo) here). A layer that
+   * reflects nothing (specular 0) on a dielectric leaves the cosine lobe alone, which covers the
+   * whole hemisphere. */
+  if (l->compensate) {
+    float metal = luminance(base + (1.0f - base) * fw);
+    ws = (1.0f - l->metallic) * l->es_layer + l->metallic * metal;
+    wd = (1.0f - l->metallic) * luminance(base) * (1.0f - l->es_o);
+  } else {
+    float s = l->specular;
+    float3 f0 = mix(s * l->f0, base, l->metallic);
+    float f90 = mix(s, 1.0f, l->metallic);
+    ws = luminance(f0 + (f90 - f0) * fw);
+    wd = (1.0f - l->metallic) * luminance(base) * (1.0f - s * (l->f0_max + (1.0f - l->f0_max) * fw));
+  }
+  if (wd <= 0.0f) return 1.0f;
+  if (ws <= 0.0f) return 0.0f;
+  return clamp(ws / (ws + wd), 0.1f, 0.9f);
+#else
   if (l->compensate) {
     float metal = luminance(base + (1.0f - base) * fw);
     ws = (1.0f - l->metallic) * l->es_o + l->metallic * metal;
@@ -165,6 +232,7 @@ float gltf_specular_probability(const GltfLobes* l) {
   }
   if (wd <= 0.0f) return 1.0f;
   return clamp(ws / (ws + wd), 0.1f, 0.9f);
+#endif
 }
 
 void gltf_lobes_setup(const Material* m, uint flags, float n_dot_v, GltfLobes* l) {
@@ -177,11 +245,28 @@ void gltf_lobes_setup(const Material* m, uint flags, float n_dot_v, GltfLobes* l
   l->k = 0.0f;
   l->es_o = 0.0f;
   l->diffuse_norm = 0.0f;
+#ifdef CLPT_HAS_SPECULAR
+  l->f0 = fmin(xyz(m->specular), 1.0f);
+  l->specular = m->specular.w;
+  l->f0_max = max_component(l->f0);
+  l->w_max = ms_f0_weights(l->f0_max);
+  l->es_layer = 0.0f;
+  if (l->compensate) {
+    l->k = 1.0f / ms_e1(n_dot_v, m->roughness) - 1.0f;
+    const float e0 = ms_espec0(n_dot_v, m->roughness), eh = ms_espech(n_dot_v, m->roughness);
+    l->es_o = l->specular * ms_espec_mix(l->w_max, e0, eh);
+    l->es_layer = l->specular * luminance(ms_espec_rgb(l->f0, e0, eh));
+    const float avg = l->specular * ms_espec_mix(l->w_max, ms_espec0_avg(m->roughness), ms_espech_avg(m->roughness));
+    /* s·F0m → 1 reflects everything (EsAvg → 1, Es(μo) → 1): no base left, and no 0/0. */
+    l->diffuse_norm = avg < 1.0f - 1.0e-4f ? (1.0f - l->es_o) / (1.0f - avg) : 0.0f;
+  }
+#else
   if (l->compensate) {
     l->k = 1.0f / ms_e1(n_dot_v, m->roughness) - 1.0f;
     l->es_o = ms_espec(n_dot_v, m->roughness);
     l->diffuse_norm = (1.0f - l->es_o) / (1.0f - ms_espec_avg(m->roughness));
   }
+#endif
   l->p_spec = gltf_specular_probability(l);
 }
 
@@ -205,6 +290,25 @@ float3 gltf_lobes_eval(const GltfLobes* l, float3 n, float3 wo, float3 wi, float
   float d = ggx_d(n_dot_h, alpha);
   float ss = ggx_vis(n_dot_l, n_dot_v, alpha) * d;
   float3 specular, diffuse;
+#ifdef CLPT_HAS_SPECULAR
+  if (l->compensate) {
+    float3 f0 = l->f0;
+    float3 f_d = l->specular * (f0 + (1.0f - f0) * fw);
+    float3 f_b = base + (1.0f - base) * fw;
+    specular = ss * ((1.0f - metallic) * f_d * (1.0f + f0 * l->k) + metallic * f_b * (1.0f + base * l->k));
+    float es_i = l->specular *
+                 ms_espec_mix(l->w_max, ms_espec0(n_dot_l, l->roughness), ms_espech(n_dot_l, l->roughness));
+    float weight = l->diffuse_norm * (1.0f - es_i);
+    diffuse = ((1.0f - metallic) * weight * CLPT_INV_PI) * base;
+  } else {
+    float s = l->specular;
+    float3 f0 = mix(s * l->f0, base, metallic);
+    float3 f90 = (float3)(mix(s, 1.0f, metallic));
+    specular = (f0 + (f90 - f0) * fw) * ss;
+    float f_max = s * (l->f0_max + (1.0f - l->f0_max) * fw);
+    diffuse = ((1.0f - metallic) * (1.0f - f_max) * CLPT_INV_PI) * base;
+  }
+#else
   if (l->compensate) {
     float f_d = 0.04f + 0.96f * fw;
     float3 f_b = base + (1.0f - base) * fw;
@@ -217,6 +321,7 @@ float3 gltf_lobes_eval(const GltfLobes* l, float3 n, float3 wo, float3 wi, float
     specular = (f0 + (1.0f - f0) * fw) * ss;
     diffuse = ((1.0f - metallic) * (1.0f - (0.04f + 0.96f * fw)) * CLPT_INV_PI) * base;
   }
+#endif
 
   float p_spec = l->p_spec;
   float pdf_spec = d * ggx_g1(n_dot_v, alpha) / (4.0f * n_dot_v);

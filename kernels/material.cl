@@ -20,8 +20,8 @@
  * (which only ever reads coarser mips for indirect light).
  *
  * Features (-D, host/scene/pack.cpp): CLPT_HAS_TEXTURES, CLPT_HAS_TEXCOORD_1, CLPT_HAS_NORMAL_MAPS,
- * CLPT_HAS_VERTEX_COLORS, CLPT_HAS_ALPHA_MASK, CLPT_HAS_ALPHA_BLEND, CLPT_HAS_SINGLE_SIDED; code
- * for an absent feature is not compiled. */
+ * CLPT_HAS_VERTEX_COLORS, CLPT_HAS_ALPHA_MASK, CLPT_HAS_ALPHA_BLEND, CLPT_HAS_SINGLE_SIDED,
+ * CLPT_HAS_SPECULAR_TEXTURES; code for an absent feature is not compiled. */
 #ifndef CLPT_MATERIAL_CL
 #define CLPT_MATERIAL_CL
 
@@ -229,7 +229,9 @@ float4 surface_texture(const SceneBuffers* s, const SurfaceHit* sh, const Textur
 /* ---- Material evaluation ----
  * The factors of *mat (a private copy of the surface's material) become the values at the hit:
  * baseColor × texture (sRGB) × COLOR_0, metallic × B and roughness × G of the metallicRoughness
- * texture, emission × emissive texture (sRGB); the normal map replaces sh->shading_normal. */
+ * texture, emission × emissive texture (sRGB), the dielectric layer's specular × A of the
+ * specularTexture and its F0 × RGB of the specularColorTexture (sRGB); the normal map replaces
+ * sh->shading_normal. */
 void material_evaluate(const SceneBuffers* s, SurfaceHit* sh, Material* mat) {
 #ifdef CLPT_HAS_VERTEX_COLORS
   mat->base_color *= sh->color;
@@ -249,6 +251,15 @@ void material_evaluate(const SceneBuffers* s, SurfaceHit* sh, Material* mat) {
     const float4 e = surface_texture(s, sh, &r, true);
     mat->emission = (float4)(xyz(mat->emission) * xyz(e), mat->emission.w);
   }
+#ifdef CLPT_HAS_SPECULAR_TEXTURES
+  r = gm->specular_texture;
+  if (r.texture != CLPT_INVALID_INDEX) mat->specular.w *= surface_texture(s, sh, &r, false).w;
+  r = gm->specular_color_texture;
+  if (r.texture != CLPT_INVALID_INDEX) {
+    const float4 c = surface_texture(s, sh, &r, true);
+    mat->specular = (float4)(xyz(mat->specular) * xyz(c), mat->specular.w);
+  }
+#endif
 #ifdef CLPT_HAS_NORMAL_MAPS
   r = gm->normal_texture;
   if (r.texture != CLPT_INVALID_INDEX) {

@@ -74,8 +74,8 @@ glm::vec4 world_tangent(const glm::dmat3& m3, double det, const glm::vec4& t, co
 }
 
 bool uses_uv_set(const SceneMaterial& m, uint32_t set) {
-  for (const SceneTextureRef* r : {&m.base_color_texture, &m.metallic_roughness_texture,
-                                   &m.normal_texture, &m.emissive_texture})
+  for (const SceneTextureRef* r : {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture,
+                                   &m.emissive_texture, &m.specular_texture, &m.specular_color_texture})
     if (r->valid() && r->texcoord == set) return true;
   return false;
 }

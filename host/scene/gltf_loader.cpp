@@ -49,6 +49,8 @@ namespace {
 // accessor reader decodes quantized POSITION/NORMAL; files that use it always require it.
 constexpr const char* kSupportedExtensions[] = {
     "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
     "KHR_lights_punctual",
     "KHR_mesh_quantization",
     "KHR_texture_transform",

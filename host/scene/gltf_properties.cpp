@@ -42,6 +42,84 @@ glm::dvec3 unit_direction(const Context& ctx, const glm::dvec3& v, int node, con
   return v / len;
 }
 
+// A number member of a material extension, or `fallback` when absent; `field` names it.
+double ext_number(const Context& ctx, const std::string& what, const tinygltf::Value& ext, const char* key,
+                  const std::string& field, double fallback) {
+  if (!ext.Has(key)) return fallback;
+  const tinygltf::Value& v = ext.Get(key);
+  if (!v.IsNumber()) fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, field + " is not a number");
+  return v.GetNumberAsDouble();
+}
+
+// A textureInfo inside a material extension (tinygltf leaves extension members as JSON values):
+// index, texCoord and the textureInfo's own extensions (KHR_texture_transform), checked as the
+// core textures are by convert_texture_ref. `field` names it, e.g.
+// "extensions.KHR_materials_specular.specularTexture".
+SceneTextureRef ext_texture_ref(const Context& ctx, const std::string& what, const tinygltf::Value& ext,
+                                const char* key, const std::string& field, std::vector<std::string>& warnings) {
+  if (!ext.Has(key)) return SceneTextureRef{};
+  const tinygltf::Value& info = ext.Get(key);
+  if (!info.IsObject() || !info.Has("index"))
+    fail_at(ctx, CLPT_ERROR_PARSE, what, field + " is not a textureInfo object with an index");
+  // Range-checked as doubles first: casting an out-of-range double to int is undefined.
+  auto whole = [&](const char* member) {
+    const tinygltf::Value& v = info.Get(member);
+    const double d = v.IsNumber() ? v.GetNumberAsDouble() : std::nan("");
+    if (!(d >= 0.0 && d < 1e9 && d == std::floor(d)))
+      fail_at(ctx, CLPT_ERROR_PARSE, what, field + "." + member + " is not an index >= 0");
+    return int(d);
+  };
+  const int index = whole("index");
+  const int texcoord = info.Has("texCoord") ? whole("texCoord") : 0;
+  tinygltf::ExtensionMap extensions;
+  if (info.Has("extensions") && info.Get("extensions").IsObject()) {
+    const tinygltf::Value& e = info.Get("extensions");
+    for (const std::string& k : e.Keys()) extensions[k] = e.Get(k);
+  }
+  return convert_texture_ref(ctx, what, field, index, texcoord, extensions, warnings);
+}
+
+// KHR_materials_ior and KHR_materials_specular: the dielectric layer's Fresnel (the kernel's
+// formula is in kernels/bsdf_gltf.cl, the packing of F0 in host/scene/pack.cpp).
+void convert_dielectric(const Context& ctx, const std::string& what, const tinygltf::Material& src,
+                        SceneMaterial& m, std::vector<std::string>& warnings) {
+  const auto ior_ext = src.extensions.find("KHR_materials_ior");
+  if (ior_ext != src.extensions.end()) {
+    const std::string field = "extensions.KHR_materials_ior.ior";
+    const double ior = ext_number(ctx, what, ior_ext->second, "ior", field, 1.5);
+    // The schema: 0 (the specular-glossiness compatibility mode, an infinite IOR) or >= 1.
+    if (!((ior == 0.0 || ior >= 1.0) && std::isfinite(ior)))
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what,
+              field + " " + number(ior) + " is neither 0 nor a finite number >= 1");
+    m.ior = float(ior);
+  }
+  const auto spec_ext = src.extensions.find("KHR_materials_specular");
+  if (spec_ext == src.extensions.end()) return;
+  const tinygltf::Value& e = spec_ext->second;
+  const std::string prefix = "extensions.KHR_materials_specular.";
+  const double specular = ext_number(ctx, what, e, "specularFactor", prefix + "specularFactor", 1.0);
+  check_unit(ctx, what, prefix + "specularFactor", specular);
+  m.specular = float(specular);
+  if (e.Has("specularColorFactor")) {
+    const tinygltf::Value& c = e.Get("specularColorFactor");
+    if (!c.IsArray() || c.ArrayLen() != 3)
+      fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, prefix + "specularColorFactor must have 3 components");
+    for (int k = 0; k < 3; ++k) {
+      const std::string field = prefix + "specularColorFactor[" + std::to_string(k) + "]";
+      const tinygltf::Value& v = c.Get(k);
+      if (!v.IsNumber()) fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, field + " is not a number");
+      // No upper bound (the schema's): F0 may exceed the IOR's; the kernel clamps F0 to 1.
+      check_non_negative(ctx, what, field, v.GetNumberAsDouble());
+      if (!(v.GetNumberAsDouble() < 1e30))
+        fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, field + " " + number(v.GetNumberAsDouble()) + " is too large");
+      m.specular_color[k] = float(v.GetNumberAsDouble());
+    }
+  }
+  m.specular_texture = ext_texture_ref(ctx, what, e, "specularTexture", prefix + "specularTexture", warnings);
+  m.specular_color_texture =
+      ext_texture_ref(ctx, what, e, "specularColorTexture", prefix + "specularColorTexture", warnings);
+}
+
 }  // namespace
 
 SceneMaterial default_material() {
@@ -130,6 +208,7 @@ std::vector<SceneMaterial> convert_materials(const Context& ctx, std::vector<std
                               src.occlusionTexture.texCoord, src.occlusionTexture.extensions);
     check_unit(ctx, what, "occlusionTexture.strength", src.occlusionTexture.strength);
     m.occlusion_strength = float(src.occlusionTexture.strength);
+    convert_dielectric(ctx, what, src, m, warnings);
     out.push_back(std::move(m));
   }
   return out;

@@ -312,6 +312,8 @@ void decode_used_images(const Context& ctx, Scene& scene) {
     use(m, m.metallic_roughness_texture, "pbrMetallicRoughness.metallicRoughnessTexture");
     use(m, m.normal_texture, "normalTexture");
     use(m, m.emissive_texture, "emissiveTexture");
+    use(m, m.specular_texture, "extensions.KHR_materials_specular.specularTexture");
+    use(m, m.specular_color_texture, "extensions.KHR_materials_specular.specularColorTexture");
   }
   std::vector<size_t> todo;
   std::vector<Encoded> encoded(ctx.model.images.size());

@@ -180,6 +180,8 @@ std::string feature_defines(uint32_t features) {
       {CLPT_FEATURE_TEXCOORD_1, "CLPT_HAS_TEXCOORD_1"},
       {CLPT_FEATURE_ENVIRONMENT, "CLPT_HAS_ENVIRONMENT"},
       {CLPT_FEATURE_PUNCTUAL, "CLPT_HAS_PUNCTUAL"},
+      {CLPT_FEATURE_SPECULAR, "CLPT_HAS_SPECULAR"},
+      {CLPT_FEATURE_SPECULAR_TEXTURES, "CLPT_HAS_SPECULAR_TEXTURES"},
   };
   std::string d;
   for (const auto& f : kDefines)
@@ -224,6 +226,8 @@ TexturePacking pack_textures(const Scene& scene, const std::vector<char>& used_m
     use(m.metallic_roughness_texture, false);
     use(m.normal_texture, false);
     use(m.emissive_texture, true);
+    use(m.specular_texture, false);
+    use(m.specular_color_texture, true);
   }
   // Mip chains of the used images, built in parallel, then concatenated in image order.
   std::vector<uint32_t> images;
@@ -303,6 +307,18 @@ TextureRef texture_ref(const SceneTextureRef& r, const TexturePacking& tp) {
   return d;
 }
 
+// The dielectric layer of a material (Material.specular): F0 from the IOR,
+// ((ior − 1)/(ior + 1))² (ior 0, the specular-glossiness mode of KHR_materials_ior: the limit of
+// an infinite IOR, 1), times specularColorFactor; w the specularFactor. In double, so that the
+// default ior 1.5 gives exactly the float 0.04f the default kernel uses.
+clpt_float4 dielectric_layer(const SceneMaterial& m) {
+  const double ior = m.ior;
+  const double r = ior == 0.0 ? 1.0 : (ior - 1.0) / (ior + 1.0);
+  const double f0 = r * r;
+  return clpt_float4{float(f0 * m.specular_color.x), float(f0 * m.specular_color.y),
+                     float(f0 * m.specular_color.z), m.specular};
+}
+
 }  // namespace
 
 PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, const PackOptions& options) {
@@ -335,6 +351,7 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
   const TexturePacking tp = pack_textures(scene, used_materials, options, &out);
   out.materials.reserve(scene.materials.size());
   bool textured = false, normal_mapped = false, second_uv = false;
+  const clpt_float4 default_layer = dielectric_layer(SceneMaterial{});
   for (size_t i = 0; i < scene.materials.size(); ++i) {
     const SceneMaterial& m = scene.materials[i];
     Material d{};
@@ -358,14 +375,23 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
     d.normal_texture = texture_ref(m.normal_texture, tp);
     d.emissive_texture = texture_ref(m.emissive_texture, tp);
     if (!scene.tangents.size()) d.normal_texture.texture = CLPT_INVALID_INDEX;  // no tangents, no map
+    d.specular = dielectric_layer(m);
+    d.specular_texture = texture_ref(m.specular_texture, tp);
+    d.specular_color_texture = texture_ref(m.specular_color_texture, tp);
     out.materials.push_back(d);
     if (!used_materials[i]) continue;
-    for (const TextureRef* r : {&d.base_color_texture, &d.metallic_roughness_texture,
-                                &d.normal_texture, &d.emissive_texture})
+    for (const TextureRef* r : {&d.base_color_texture, &d.metallic_roughness_texture, &d.normal_texture,
+                                &d.emissive_texture, &d.specular_texture, &d.specular_color_texture})
       if (r->texture != CLPT_INVALID_INDEX) {
         textured = true;
         second_uv = second_uv || r->texcoord == 1;
       }
+    // Only a layer that differs from the default (bit for bit, so ior 1.5 alone is the default)
+    // needs the kernel's general dielectric code.
+    if (std::memcmp(&d.specular, &default_layer, sizeof(d.specular)) != 0)
+      out.features |= CLPT_FEATURE_SPECULAR;
+    if (d.specular_texture.texture != CLPT_INVALID_INDEX || d.specular_color_texture.texture != CLPT_INVALID_INDEX)
+      out.features |= CLPT_FEATURE_SPECULAR | CLPT_FEATURE_SPECULAR_TEXTURES;
     normal_mapped = normal_mapped || d.normal_texture.texture != CLPT_INVALID_INDEX;
     if (m.alpha_mode == AlphaMode::Mask) out.features |= CLPT_FEATURE_ALPHA_MASK;
     if (m.alpha_mode == AlphaMode::Blend) out.features |= CLPT_FEATURE_ALPHA_BLEND;

@@ -63,6 +63,12 @@ struct SceneMaterial {
   SceneTextureRef normal_texture;             // linear, tangent space
   float normal_scale = 1.0f;
   SceneTextureRef emissive_texture;           // sRGB
+  // The dielectric layer (KHR_materials_ior, KHR_materials_specular; kernels/bsdf_gltf.cl).
+  float ior = 1.5f;                           // 0 (specular-glossiness mode: F0 = 1) or >= 1
+  float specular = 1.0f;                      // specularFactor, [0, 1]
+  glm::vec3 specular_color{1.0f};             // specularColorFactor, linear, >= 0 (may exceed 1)
+  SceneTextureRef specular_texture;           // linear; A = specular
+  SceneTextureRef specular_color_texture;     // sRGB; RGB = specular colour
   // Parsed and validated but not applied (path tracing computes occlusion itself) and not
   // decoded unless another slot uses the same image.
   SceneTextureRef occlusion_texture;

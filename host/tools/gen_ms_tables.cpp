@@ -15,6 +15,17 @@
 //   EsAvg(r)   = 2 ∫₀¹ Es_lerp(μ, r) μ dμ          cosine-weighted hemispherical average of the
 //                kernel's interpolant of Es (not of the exact Es), so that the diffuse base
 //                weighted by (1 − Es(μo))(1 − Es(μi)) / (1 − EsAvg) reflects exactly 1 − Es(μo).
+//   Es0, Esh   the same compensated albedo for F0 = 0 and F0 = 1/2, with their averages Es0Avg,
+//                EshAvg: for KHR_materials_ior / _specular, where F0 is any value in [0, 1].
+//                Schlick's F is linear in F0 and Turquin's factor 1 + F0 (1/E1 − 1) too, so
+//                Es(F0) = (F0·E1 + (1 − F0)·Ew)(1 + F0 (1/E1 − 1)) is a quadratic in F0 (Ew the
+//                albedo with F = (1 − V·H)⁵) whose value at F0 = 1 is exactly 1. The kernel
+//                evaluates it by Lagrange interpolation through F0 = 0, 1/2, 1:
+//                  Es(F0) = (2F0 − 1)(F0 − 1)·Es0 + 4F0(1 − F0)·Esh + F0(2F0 − 1),
+//                exact at every node, and because the weights do not depend on μ, the same
+//                weights on Es0Avg, EshAvg and 1 give exactly the average of that interpolant.
+//                (Nodes 0, 1/2, 1 keep the weights within [−1/8, 1]; nodes 0, 0.04, 1 would
+//                multiply the tables' interpolation error by up to 6.)
 // D, Vis (height-correlated Smith) and G1 are the kernel's formulas, in double precision.
 //
 // Grid: 32 × 32 nodes, rows = roughness r = j/31 (the material's perceptual roughness, which the
@@ -42,6 +53,7 @@ constexpr int kQuadrature = 128;  // midpoint points per axis of the visible-nor
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinAlpha = 1.0e-3;  // CLPT_MIN_ALPHA
 constexpr double kF0 = 0.04;          // the dielectric layer's Schlick F0 (glTF, ior 1.5)
+constexpr double kF0Half = 0.5;       // the middle Lagrange node of Es(F0) (above)
 constexpr double kMinMu = 1.0e-6;     // the x = 0 column (the kernel never asks for μ = 0)
 
 double alpha_of(double roughness) { return std::max(roughness * roughness, kMinAlpha); }
@@ -144,16 +156,22 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::vector<double> e1(kSize * kSize), es(kSize * kSize), es_avg(kSize);
+  std::vector<double> es0(kSize * kSize), es0_avg(kSize), esh(kSize * kSize), esh_avg(kSize);
   for (int j = 0; j < kSize; ++j) {
     const double alpha = alpha_of(double(j) / (kSize - 1));
     for (int i = 0; i < kSize; ++i) {
       const double x = double(i) / (kSize - 1);
       const Albedo a = directional_albedo(std::max(x * x, kMinMu), alpha);
-      const double ess = kF0 * a.e1 + (1.0 - kF0) * a.ew;
+      // The compensated albedo of the layer with Schlick F0 = f (see the header).
+      auto compensated = [&](double f) { return (f * a.e1 + (1.0 - f) * a.ew) * (1.0 + f * (1.0 / a.e1 - 1.0)); };
       e1[j * kSize + i] = a.e1;
-      es[j * kSize + i] = ess * (1.0 + kF0 * (1.0 / a.e1 - 1.0));
+      es[j * kSize + i] = compensated(kF0);
+      es0[j * kSize + i] = compensated(0.0);
+      esh[j * kSize + i] = compensated(kF0Half);
     }
     es_avg[j] = hemispherical_average(&es[j * kSize]);
+    es0_avg[j] = hemispherical_average(&es0[j * kSize]);
+    esh_avg[j] = hemispherical_average(&esh[j * kSize]);
   }
 
   const std::string out = argv[1];
@@ -177,6 +195,12 @@ int main(int argc, char** argv) {
   write_array(f, "clpt_ms_espec", es, 4);
   std::fprintf(f, "\n/* EsAvg: 2 * integral of the interpolated Es(mu) mu dmu, per roughness row. */\n");
   write_array(f, "clpt_ms_espec_avg", es_avg, 4);
+  std::fprintf(f, "\n/* Es0, Esh: compensated albedo of the layer with F0 = 0 and F0 = 1/2 (any F0: the\n"
+                  " * Lagrange interpolation through F0 = 0, 1/2, 1 in the generator), and their averages. */\n");
+  write_array(f, "clpt_ms_espec0", es0, 4);
+  write_array(f, "clpt_ms_espec0_avg", es0_avg, 4);
+  write_array(f, "clpt_ms_espech", esh, 4);
+  write_array(f, "clpt_ms_espech_avg", esh_avg, 4);
   std::fprintf(f, "\n#endif /* CLPT_MS_TABLES_H */\n");
   if (std::fclose(f) != 0 || std::rename(tmp.c_str(), out.c_str()) != 0) {
     std::fprintf(stderr, "gen_ms_tables: cannot write %s\n", out.c_str());

@@ -64,7 +64,10 @@ typedef float clpt_float;
 #define CLPT_FEATURE_TEXCOORD_1 0x200u   /* some texture reads TEXCOORD_1 */
 #define CLPT_FEATURE_ENVIRONMENT 0x400u  /* an HDRI environment map (set on the renderer) */
 #define CLPT_FEATURE_PUNCTUAL 0x800u     /* KHR_lights_punctual point / spot lights */
-#define CLPT_FEATURE_ALL 0xfffu
+#define CLPT_FEATURE_SPECULAR 0x1000u    /* some material's dielectric layer is not the default
+                                            F0 = 0.04, F90 = 1 (KHR_materials_ior / _specular) */
+#define CLPT_FEATURE_SPECULAR_TEXTURES 0x2000u /* some material has a KHR_materials_specular texture */
+#define CLPT_FEATURE_ALL 0x3fffu
 
 /* Texture.flags: texel format, wrap mode per axis, filters (glTF sampler). */
 #define CLPT_TEXTURE_RGBA16 0x1u            /* 2 uints a texel (R|G<<16, B|A<<16); else RGBA8 in 1 uint */
@@ -158,7 +161,10 @@ CLPT_CHECK_OFFSET(TextureRef, m10, 16);
 CLPT_CHECK_OFFSET(TextureRef, texcoord, 28);
 
 /* glTF metallic-roughness material: factors and texture references. The kernel multiplies each
- * factor by its texture (baseColor and emissive decoded from sRGB, the others linear). */
+ * factor by its texture (baseColor, emissive and specularColor decoded from sRGB, the others
+ * linear). The dielectric layer (KHR_materials_ior, KHR_materials_specular; kernels/bsdf_gltf.cl)
+ * has F0 = min(specular.rgb × specularColorTexture, 1) × specular.w × specularTexture.a and
+ * F90 = specular.w × specularTexture.a; the kernel reads it only with CLPT_HAS_SPECULAR. */
 typedef struct Material {
   clpt_float4 base_color; /* 16 bytes: linear RGBA baseColorFactor */
   clpt_float4 emission;   /* 16 bytes: emissiveFactor × emissive_strength (rgb); w: the luminance
@@ -173,8 +179,13 @@ typedef struct Material {
   TextureRef metallic_roughness_texture; /* 32 bytes: linear; B = metallic, G = roughness */
   TextureRef normal_texture;       /* 32 bytes: linear, tangent space */
   TextureRef emissive_texture;     /* 32 bytes: sRGB */
-} Material;               /* total: 192 bytes */
-CLPT_CHECK_SIZE(Material, 192);
+  clpt_float4 specular;   /* 16 bytes: rgb: ((ior − 1)/(ior + 1))² × specularColorFactor (ior 0:
+                             1 × specularColorFactor), not yet clamped to 1; w: specularFactor.
+                             Defaults: (0.04, 0.04, 0.04, 1) */
+  TextureRef specular_texture;       /* 32 bytes: linear; A = specular */
+  TextureRef specular_color_texture; /* 32 bytes: sRGB; RGB = specular colour */
+} Material;               /* total: 272 bytes */
+CLPT_CHECK_SIZE(Material, 272);
 CLPT_CHECK_OFFSET(Material, emission, 16);
 CLPT_CHECK_OFFSET(Material, metallic, 32);
 CLPT_CHECK_OFFSET(Material, flags, 40);
@@ -184,6 +195,9 @@ CLPT_CHECK_OFFSET(Material, base_color_texture, 64);
 CLPT_CHECK_OFFSET(Material, metallic_roughness_texture, 96);
 CLPT_CHECK_OFFSET(Material, normal_texture, 128);
 CLPT_CHECK_OFFSET(Material, emissive_texture, 160);
+CLPT_CHECK_OFFSET(Material, specular, 192);
+CLPT_CHECK_OFFSET(Material, specular_texture, 208);
+CLPT_CHECK_OFFSET(Material, specular_color_texture, 240);
 
 /* A glTF texture on the device: an image's mip chain (levels [first_level, first_level +
  * level_count) of the TextureLevel array, level 0 the full image) and its sampler. Texels are the

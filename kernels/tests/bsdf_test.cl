@@ -80,3 +80,16 @@ __kernel void ms_table_test(__global const float4* query, __global float4* out) 
   float4 q = query[i];
   out[i] = (float4)(ms_e1(q.x, q.y), ms_espec(q.x, q.y), ms_espec_avg(q.y), 0.0f);
 }
+
+#ifdef CLPT_HAS_SPECULAR
+/* Any F0 (built with CLPT_HAS_SPECULAR): at (cos θ, roughness, F0) = query.xyz, the compensated
+ * albedo of the dielectric layer Es(F0, μ) and its average EsAvg(F0) as the BSDF forms them from
+ * the F0 = 0 and 1/2 tables, and E1: (Es, EsAvg, E1, 0). */
+__kernel void ms_espec_f0_test(__global const float4* query, __global float4* out) {
+  uint i = (uint)get_global_id(0);
+  float4 q = query[i];
+  float3 w = ms_f0_weights(q.z);
+  out[i] = (float4)(ms_espec_mix(w, ms_espec0(q.x, q.y), ms_espech(q.x, q.y)),
+                    ms_espec_mix(w, ms_espec0_avg(q.y), ms_espech_avg(q.y)), ms_e1(q.x, q.y), 0.0f);
+}
+#endif

@@ -45,6 +45,9 @@ __kernel void layout_query(__global uint* out) {
   out[i++] = OFFSET(m, metallic_roughness_texture);
   out[i++] = OFFSET(m, normal_texture);
   out[i++] = OFFSET(m, emissive_texture);
+  out[i++] = OFFSET(m, specular);
+  out[i++] = OFFSET(m, specular_texture);
+  out[i++] = OFFSET(m, specular_color_texture);
   Texture tx;
   out[i++] = sizeof(Texture);
   out[i++] = OFFSET(tx, level_count);

@@ -417,8 +417,9 @@ class TextureCache:
             self.images[image_index] = v
         return self.images[image_index]
 
-    def get(self, tex_info, srgb, what, scale=None):
-        """A Mitsuba texture for a textureInfo (None when absent); `scale` multiplies RGB."""
+    def get(self, tex_info, srgb, what, scale=None, alpha=False):
+        """A Mitsuba texture for a textureInfo (None when absent); `scale` multiplies RGB. With
+        `alpha`, the texture's A channel (1 where the image has none) in all three channels."""
         if tex_info is None:
             return None
         if tex_info.get("texCoord", 0) != 0:
@@ -435,10 +436,13 @@ class TextureCache:
         if sampler.get("minFilter", 9987) not in (9728, 9729):
             self.g.warnings.append(f"{what}: minFilter with mip maps: rendered without mip maps")
         nearest = sampler.get("magFilter", 9729) == 9728
-        key = (tex["source"], srgb, ws, nearest, None if scale is None else tuple(scale))
+        key = (tex["source"], srgb, ws, nearest, None if scale is None else tuple(scale), alpha)
         if key not in self.cache:
             v = self._decode(tex["source"])
             rgb = v[:, :, :3]
+            if alpha:
+                a = v[:, :, 3:4] if v.shape[2] == 4 else np.ones_like(v[:, :, :1])
+                rgb = np.concatenate([a] * 3, axis=2)
             if srgb:
                 rgb = srgb_to_linear(rgb)
             if scale is not None:
@@ -461,6 +465,12 @@ class TextureCache:
 #   D   = a^2 / (pi ((N.H)^2 (a^2 - 1) + 1)^2),   a = roughness^2
 #   Vis = 1 / (2 (N.L sqrt(N.V^2 (1 - a^2) + a^2) + N.V sqrt(N.L^2 (1 - a^2) + a^2)))
 #
+# KHR_materials_ior and KHR_materials_specular change the dielectric layer as clpt does
+# (kernels/bsdf_gltf.cl): F_d = s (F0d + (1 - F0d)(1 - |V.H|)^5), F0d = min(((ior - 1)/(ior + 1))^2
+# specularColor, 1) (ior 0: 1 specularColor), s = specular; the metal's F stays Schlick of the
+# base colour, and the diffuse base gets 1 - max(F_d) = 1 - s Schlick(max(F0d)). Without the
+# extensions F0d = 0.04, s = 1: the formulas above.
+#
 # Mitsuba's contract: eval returns f * cos(theta_light); sample returns f * cos / pdf.
 # Sampling: GGX visible normals (Mitsuba's MicrofacetDistribution) or cosine-weighted, chosen per
 # sample with a probability from the Fresnel-weighted lobe albedos; pdf = the mixture's.
@@ -478,6 +488,10 @@ class GltfBSDF(mi.BSDF):
         self.mr_tex = None
         self.normal_tex = None
         self.normal_scale = 1.0
+        self.spec_f0 = mi.Color3f(0.04)  # ((ior - 1)/(ior + 1))^2 x specularColorFactor
+        self.spec_factor = 1.0           # specularFactor
+        self.spec_tex = None             # specularTexture (A, in all channels)
+        self.spec_color_tex = None       # specularColorTexture (sRGB)
         self.lambert = False
         flags = (mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.FrontSide |
                  mi.BSDFFlags.BackSide | mi.BSDFFlags.SpatiallyVarying)
@@ -498,6 +512,13 @@ class GltfBSDF(mi.BSDF):
             roughness *= mr.y
         if self.lambert:
             metallic = mi.Float(0.0)
+        f0d = mi.Color3f(self.spec_f0)
+        if self.spec_color_tex is not None:
+            f0d *= self.spec_color_tex.eval(si, active)
+        f0d = dr.minimum(f0d, 1.0)
+        spec = mi.Float(self.spec_factor)
+        if self.spec_tex is not None:
+            spec *= self.spec_tex.eval(si, active).x
         alpha = dr.maximum(roughness * roughness, MIN_ALPHA)
         ng = mi.Vector3f(si.n)
         ns = mi.Vector3f(si.sh_frame.n)
@@ -522,23 +543,27 @@ class GltfBSDF(mi.BSDF):
         ng = dr.select(back, -ng, ng)
         ns = dr.select(back, -ns, ns)
         ns = dr.select(dr.dot(ns, wo) <= 0.0, ng, ns)
-        return base, metallic, alpha, ng, ns, wo
+        return (base, f0d, spec, metallic), alpha, ng, ns, wo
 
     @staticmethod
-    def _spec_probability(base, metallic, n_dot_v, lambert):
+    def _spec_probability(layers, n_dot_v, lambert):
         if lambert:
             return mi.Float(0.0)
-        f0 = dr.lerp(mi.Color3f(0.04), base, metallic)
+        base, f0d, spec, metallic = layers
+        f0 = dr.lerp(spec * f0d, base, metallic)
+        f90 = dr.lerp(spec, 1.0, metallic)
         fw = dr.power(dr.clip(1.0 - n_dot_v, 0.0, 1.0), 5.0)
-        ws = mi.luminance(f0 + (1.0 - f0) * fw)
-        wd = (1.0 - metallic) * mi.luminance(base) * (1.0 - (0.04 + 0.96 * fw))
-        return dr.select(wd <= 0.0, 1.0, dr.clip(ws / (ws + wd), 0.1, 0.9))
+        ws = mi.luminance(f0 + (f90 - f0) * fw)
+        f0m = dr.maximum(f0d.x, dr.maximum(f0d.y, f0d.z))
+        wd = (1.0 - metallic) * mi.luminance(base) * (1.0 - spec * (f0m + (1.0 - f0m) * fw))
+        return dr.select(wd <= 0.0, 1.0, dr.select(ws <= 0.0, 0.0, dr.clip(ws / (ws + wd), 0.1, 0.9)))
 
-    def _eval_world(self, base, metallic, alpha, ng, ns, wo, wi):
+    def _eval_world(self, layers, alpha, ng, ns, wo, wi):
         """f * cos and the sampling pdf for light direction wi (world)."""
         n_dot_v = dr.dot(ns, wo)
         n_dot_l = dr.dot(ns, wi)
         valid = (n_dot_v > 0.0) & (n_dot_l > 0.0) & (dr.dot(ng, wi) > 0.0)
+        base, f0d, spec, metallic = layers
         if self.lambert:
             value = base * dr.inv_pi * n_dot_l
             pdf = n_dot_l * dr.inv_pi
@@ -547,25 +572,27 @@ class GltfBSDF(mi.BSDF):
         n_dot_h = dr.clip(dr.dot(ns, h), 0.0, 1.0)
         v_dot_h = dr.clip(dr.dot(wo, h), 0.0, 1.0)
         a2 = alpha * alpha
-        f0 = dr.lerp(mi.Color3f(0.04), base, metallic)
+        f0 = dr.lerp(spec * f0d, base, metallic)
+        f90 = dr.lerp(spec, 1.0, metallic)
         fw = dr.power(1.0 - v_dot_h, 5.0)
-        fresnel = f0 + (1.0 - f0) * fw
+        fresnel = f0 + (f90 - f0) * fw
         dd = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0
         d = a2 / (dr.pi * dd * dd)
         nv = dr.maximum(n_dot_v, 0.0)
         nl = dr.maximum(n_dot_l, 0.0)
         vis = 0.5 / (nl * dr.sqrt(nv * nv * (1.0 - a2) + a2) + nv * dr.sqrt(nl * nl * (1.0 - a2) + a2))
         specular = fresnel * (vis * d)
-        diffuse = base * ((1.0 - metallic) * (1.0 - (0.04 + 0.96 * fw)) * dr.inv_pi)
+        f0m = dr.maximum(f0d.x, dr.maximum(f0d.y, f0d.z))
+        diffuse = base * ((1.0 - metallic) * (1.0 - spec * (f0m + (1.0 - f0m) * fw)) * dr.inv_pi)
         value = (specular + diffuse) * n_dot_l
         g1 = 2.0 * nv / (nv + dr.sqrt(a2 + (1.0 - a2) * nv * nv))
-        p_spec = self._spec_probability(base, metallic, n_dot_v, False)
+        p_spec = self._spec_probability(layers, n_dot_v, False)
         pdf = p_spec * d * g1 / (4.0 * nv) + (1.0 - p_spec) * nl * dr.inv_pi
         return dr.select(valid, value, 0.0), dr.select(valid, pdf, 0.0)
 
     def eval_pdf(self, ctx, si, wo, active=True):
-        base, metallic, alpha, ng, ns, v = self._surface(si, active)
-        value, pdf = self._eval_world(base, metallic, alpha, ng, ns, v, si.to_world(wo))
+        layers, alpha, ng, ns, v = self._surface(si, active)
+        value, pdf = self._eval_world(layers, alpha, ng, ns, v, si.to_world(wo))
         return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
 
     def eval(self, ctx, si, wo, active=True):
@@ -575,10 +602,10 @@ class GltfBSDF(mi.BSDF):
         return self.eval_pdf(ctx, si, wo, active)[1]
 
     def sample(self, ctx, si, sample1, sample2, active=True):
-        base, metallic, alpha, ng, ns, v = self._surface(si, active)
+        layers, alpha, ng, ns, v = self._surface(si, active)
         frame = mi.Frame3f(ns)
         v_local = frame.to_local(v)
-        p_spec = self._spec_probability(base, metallic, v_local.z, self.lambert)
+        p_spec = self._spec_probability(layers, v_local.z, self.lambert)
         pick_spec = sample1 < p_spec
         distr = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, alpha, True)
         m, _ = distr.sample(v_local, sample2)
@@ -586,7 +613,7 @@ class GltfBSDF(mi.BSDF):
         l_diff = mi.warp.square_to_cosine_hemisphere(sample2)
         l_local = dr.select(pick_spec, l_spec, l_diff)
         wi = dr.normalize(frame.to_world(l_local))
-        value, pdf = self._eval_world(base, metallic, alpha, ng, ns, v, wi)
+        value, pdf = self._eval_world(layers, alpha, ng, ns, v, wi)
         ok = active & (pdf > 0.0) & (v_local.z > 0.0)
         bs = dr.zeros(mi.BSDFSample3f)
         bs.wo = si.to_local(wi)
@@ -635,6 +662,19 @@ def make_bsdf(g, textures, mat_index, lambert):
     if "normalTexture" in mat:
         bsdf.normal_tex = textures.get(mat["normalTexture"], False, what + ".normalTexture")
         bsdf.normal_scale = float(mat["normalTexture"].get("scale", 1.0))
+    # KHR_materials_ior / KHR_materials_specular: the dielectric layer
+    exts = mat.get("extensions", {})
+    ior = float(exts.get("KHR_materials_ior", {}).get("ior", 1.5))
+    if not (ior == 0.0 or ior >= 1.0):
+        raise GltfError(f"{g.path}: {what}.extensions.KHR_materials_ior.ior {ior} is neither 0 nor >= 1")
+    r = 1.0 if ior == 0.0 else (ior - 1.0) / (ior + 1.0)
+    spec = exts.get("KHR_materials_specular", {})
+    sc = [float(x) for x in spec.get("specularColorFactor", [1, 1, 1])]
+    bsdf.spec_f0 = mi.Color3f(r * r * sc[0], r * r * sc[1], r * r * sc[2])
+    bsdf.spec_factor = float(spec.get("specularFactor", 1.0))
+    sw = what + ".extensions.KHR_materials_specular"
+    bsdf.spec_tex = textures.get(spec.get("specularTexture"), False, sw + ".specularTexture", alpha=True)
+    bsdf.spec_color_tex = textures.get(spec.get("specularColorTexture"), True, sw + ".specularColorTexture")
     # emission
     ef = np.array(mat.get("emissiveFactor", [0, 0, 0]), dtype=np.float64)
     strength = float(mat.get("extensions", {}).get("KHR_materials_emissive_strength", {})
@@ -869,10 +909,14 @@ def selftest(_args):
         print(f"HDRI render looking along {look}: centre pixel {np.round(c, 3)} ({'ok' if good else 'WRONG'})")
         ok &= bool(good)
     # BSDF: white furnace (metal, white base: albedo <= 1), reciprocity, sampling weight vs eval/pdf
-    for metallic, rough in ((1.0, 0.2), (1.0, 1.0), (0.0, 0.5), (0.0, 1.0)):
+    # (with KHR_materials_ior / _specular layers: ior 2.5 tinted and weakened, and specular 0 — a
+    # white Lambertian base, albedo 1)
+    for metallic, rough, f0d, spec in ((1.0, 0.2, 0.04, 1.0), (1.0, 1.0, 0.04, 1.0), (0.0, 0.5, 0.04, 1.0),
+                                       (0.0, 1.0, 0.04, 1.0), (0.0, 0.4, (3 / 7) ** 2, 0.7), (0.0, 0.3, 0.04, 0.0)):
         bsdf = GltfBSDF(mi.Properties())
         bsdf.base_factor = mi.Color3f(1.0)
         bsdf.metallic_factor, bsdf.roughness_factor = metallic, rough
+        bsdf.spec_f0, bsdf.spec_factor = mi.Color3f(f0d, 0.5 * f0d, 0.1 * f0d) if spec < 1.0 else mi.Color3f(f0d), spec
         n = 200000
         si = dr.zeros(mi.SurfaceInteraction3f, n)
         si.n = mi.Normal3f(0, 0, 1)
@@ -889,7 +933,8 @@ def selftest(_args):
         val, pdf = bsdf.eval_pdf(ctx, si, u, True)
         quad = float(np.array(val)[0].mean()) * 2 * math.pi
         pdf_int = float(np.array(pdf).mean()) * 2 * math.pi
-        print(f"BSDF metallic {metallic} roughness {rough}: albedo by sampling {albedo:.4f}, by quadrature "
+        print(f"BSDF metallic {metallic} roughness {rough} F0d {f0d:.4f} specular {spec}: albedo by sampling "
+              f"{albedo:.4f}, by quadrature "
               f"{quad:.4f}, pdf integral {pdf_int:.4f}")
         # (the pdf integrates to < 1 where reflected microfacet samples fall below the horizon)
         ok &= abs(albedo - quad) < 0.03 and albedo <= 1.01 and 0.5 < pdf_int < 1.03

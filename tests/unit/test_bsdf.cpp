@@ -12,10 +12,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <sstream>
 
 #include "gltf_builder.h"
+#include "gltf_material_ext.h"
+#include "png_util.h"
 #include "test_util.h"
 #include "shared/layout.h"
 
@@ -30,6 +33,7 @@ constexpr uint32_t kOn = CLPT_RENDER_ENERGY_COMPENSATION;
 struct Case {
   float base, metallic, roughness, theta_o_deg;
   uint32_t flags;  // render flags: 0 = the specification's single-scattering BRDF
+  clpt_float4 layer = {0.04f, 0.04f, 0.04f, 1.0f};  // Material.specular (read with CLPT_HAS_SPECULAR)
 };
 
 // The spec BRDF (compensation off): the cases the sampler was first tested with.
@@ -101,9 +105,14 @@ class BsdfTest : public ::testing::Test {
     m.base_color = clpt_float4{base, base, base, 1.0f};
     m.metallic = metallic;
     m.roughness = roughness;
+    m.specular = clpt_float4{0.04f, 0.04f, 0.04f, 1.0f};  // the default dielectric layer
     return m;
   }
-  static Material material(const Case& c) { return material(c.base, c.metallic, c.roughness); }
+  static Material material(const Case& c) {
+    Material m = material(c.base, c.metallic, c.roughness);
+    m.specular = c.layer;
+    return m;
+  }
   static clpt_float4 direction(double theta_deg, double phi_deg = 0.0) {
     double t = theta_deg * kPi / 180.0, p = phi_deg * kPi / 180.0;
     return clpt_float4{float(std::sin(t) * std::cos(p)), float(std::sin(t) * std::sin(p)),
@@ -651,6 +660,339 @@ TEST(BsdfRender, WhiteSphereFurnaceMatchesTheEnvironment) {
     if (!run.flags) {
       EXPECT_LT(all / hits, 0.9) << "without compensation a rough white metal loses energy";
     }
+  }
+}
+
+// ---- KHR_materials_ior and KHR_materials_specular: the BSDF built with CLPT_HAS_SPECULAR ----
+
+// The helpers above on the general dielectric code (program_), with the default build kept
+// (default_program_) to compare against.
+class SpecularBsdfTest : public BsdfTest {
+ protected:
+  static void SetUpTestSuite() {
+    clpt::DeviceEntry dev;
+    if (!clpt_test::internal_test_device(&dev)) return;
+    queue_ = new clpt::DeviceQueue(dev);
+    program_ = clpt_test::build_test_program(*queue_, "tests/bsdf_test.cl", "-DCLPT_HAS_SPECULAR");
+    default_program_ = clpt_test::build_test_program(*queue_, "tests/bsdf_test.cl");
+  }
+  static void TearDownTestSuite() {
+    if (default_program_) clReleaseProgram(default_program_);
+    default_program_ = nullptr;
+    BsdfTest::TearDownTestSuite();
+  }
+  // The layer as host/scene/pack.cpp packs it: ((ior − 1)/(ior + 1))² (ior 0: 1) × colour, specular.
+  static clpt_float4 layer(double ior, float specular, float r = 1.0f, float g = 1.0f, float b = 1.0f) {
+    const double q = ior == 0.0 ? 1.0 : (ior - 1.0) / (ior + 1.0);
+    return clpt_float4{float(q * q * r), float(q * q * g), float(q * q * b), specular};
+  }
+  static Material layered(float base, float metallic, float roughness, const clpt_float4& l) {
+    Material m = material(base, metallic, roughness);
+    m.specular = l;
+    return m;
+  }
+  // (Es(F0, μ), EsAvg(F0), E1(μ)) as the general BSDF forms them, at (cos θ, roughness, F0).
+  static std::vector<clpt_float4> espec_f0(const std::vector<clpt_float4>& queries) {
+    cl_kernel k = kernel("ms_espec_f0_test");
+    clpt::DeviceBuffer qb = input(queries, "queries");
+    clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, queries.size() * 16, nullptr, "lookups");
+    clpt::set_kernel_args(k, "ms_espec_f0_test", qb.get(), ob.get());
+    run(k, queries.size());
+    std::vector<clpt_float4> out = output<clpt_float4>(ob, queries.size());
+    clReleaseKernel(k);
+    return out;
+  }
+  static cl_program default_program_;
+};
+
+cl_program SpecularBsdfTest::default_program_ = nullptr;
+
+// The general code at the default layer (F0 0.04f, specular 1) against the default build, which
+// is the code scenes without the extensions compile (host/scene/pack.cpp sets CLPT_HAS_SPECULAR
+// only for another layer; that scenes with ior 1.5 get no feature is tests/unit/test_materials.cpp,
+// Materials.DefaultLayerNeedsNoSpecularFeature). Only the F0 = 0.04 table against the Lagrange
+// combination of the F0 = 0 and 1/2 tables differs, by float rounding.
+TEST_F(SpecularBsdfTest, DefaultLayerMatchesTheDefaultKernel) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Material> mats;
+  std::vector<clpt_float4> pairs;
+  for (int k = 0; k < 2000; ++k) {
+    mats.push_back(material(float(u(rng)), k % 3 == 0 ? 0.0f : float(u(rng)), float(u(rng))));
+    clpt_float4 o = direction(88.0 * std::sqrt(u(rng)), 360.0 * u(rng));
+    o.w = float(k % 2 ? kOn : 0u);
+    pairs.push_back(o);
+    pairs.push_back(direction(88.0 * std::sqrt(u(rng)), 360.0 * u(rng)));
+  }
+  const std::vector<clpt_float4> general = eval_pairs(mats, pairs);
+  std::swap(program_, default_program_);
+  const std::vector<clpt_float4> reference = eval_pairs(mats, pairs);
+  std::swap(program_, default_program_);
+  size_t identical[2] = {0, 0};
+  double worst[2] = {0.0, 0.0};
+  for (size_t i = 0; i < mats.size(); ++i) {
+    const int on = int(i % 2);
+    const float* a = &general[i].x;
+    const float* b = &reference[i].x;
+    bool same = true;
+    for (int c = 0; c < 4; ++c) {
+      same = same && std::memcmp(&a[c], &b[c], sizeof(float)) == 0;
+      const double rel = std::fabs(double(a[c]) - b[c]) / (1e-6 + std::fabs(double(b[c])));
+      worst[on] = std::max(worst[on], rel);
+      ASSERT_NEAR(a[c], b[c], 2e-5 * (1e-3 + std::fabs(b[c]))) << "pair " << i << " component " << c;
+    }
+    identical[on] += same;
+  }
+  std::printf("default layer, general vs default kernel: off %zu/%zu bit-identical (worst rel. %.1e), "
+              "on %zu/%zu (worst rel. %.1e)\n", identical[0], mats.size() / 2, worst[0], identical[1],
+              mats.size() / 2, worst[1]);
+  EXPECT_EQ(identical[0], mats.size() / 2) << "without compensation the general code is the default's arithmetic";
+}
+
+// ior 1 gives F0 = 0: Schlick's F is then (1 − V·H)⁵ (F90 stays 1, as the extensions define it), so
+// a black dielectric reflects only that grazing term: nothing for a mirror at normal incidence,
+// the tables' Es(0, μo) (no compensation: F0·k = 0) elsewhere. specular 0 reflects nothing at
+// all, and over a white base leaves exactly the Lambertian base.
+TEST_F(SpecularBsdfTest, IorOneAndSpecularZero) {
+  std::vector<Material> mats;
+  std::vector<clpt_float4> views, queries;
+  struct Key {
+    float roughness, theta, specular, base;
+    uint32_t flags;
+  };
+  std::vector<Key> keys;
+  for (float base : {0.0f, 1.0f})
+    for (float spec : {1.0f, 0.0f})
+      for (float r : {0.0f, 0.5f, 1.0f})
+        for (float th : {0.0f, 60.0f, 80.0f})
+          for (uint32_t flags : {kOn, 0u}) {
+            if (base > 0.0f && spec > 0.0f) continue;
+            mats.push_back(layered(base, 0.0f, r, layer(1.0, spec)));
+            clpt_float4 v = direction(th);
+            v.w = float(flags);
+            views.push_back(v);
+            queries.push_back(clpt_float4{float(std::cos(th * kPi / 180.0)), r, 0.0f, 0.0f});
+            keys.push_back({r, th, spec, base, flags});
+          }
+  const std::vector<Albedo> a = furnace(mats, views, 256, 256, 5u);
+  const std::vector<clpt_float4> t = espec_f0(queries);
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const Key& key = keys[k];
+    std::ostringstream what;
+    what << "ior 1, base " << key.base << ", specular " << key.specular << ", roughness " << key.roughness
+         << ", θo " << key.theta << "°, compensation " << (key.flags ? "on" : "off") << ": albedo " << a[k].mean;
+    if (key.base > 0.0f) {
+      EXPECT_NEAR(a[k].mean, 1.0, 1e-5) << what.str() << ": specular 0 is the Lambertian base alone";
+    } else if (key.specular == 0.0f) {
+      EXPECT_EQ(a[k].mean, 0.0) << what.str();
+    } else {
+      EXPECT_NEAR(a[k].mean, t[k].x, 5.0 * a[k].stderr_mc + 3e-3) << what.str() << ", Es(0) " << t[k].x;
+      if (key.roughness == 0.0f && key.theta == 0.0f) {
+        EXPECT_LT(a[k].mean, 1e-6) << what.str();
+      }
+    }
+  }
+}
+
+// White furnace of a white dielectric for ior 1 … 5 and 0 (F0 = 1) and specular 0, 1/2, 1, with
+// compensation: the albedo is 1 within 0.5 % at roughness 0 … 1 and view angles 0 … 85°
+// (2^18 samples each, standard error ≤ 1e-3). A coloured F0 (ior 2.5, specularColor
+// (1, 0.5, 0.1)) reflects 1 in its strongest channel (red) and less in the others (blue).
+TEST_F(SpecularBsdfTest, WhiteFurnaceForAnyIorAndSpecular) {
+  const double iors[] = {1.0, 1.33, 1.5, 2.5, 5.0, 0.0};
+  const float speculars[] = {0.0f, 0.5f, 1.0f}, roughs[] = {0.0f, 0.3f, 0.6f, 1.0f};
+  const float thetas[] = {0.0f, 45.0f, 75.0f, 85.0f};
+  std::vector<Material> mats;
+  std::vector<clpt_float4> views;
+  struct Key {
+    double ior;
+    float specular, roughness, theta;
+    bool coloured;
+  };
+  std::vector<Key> keys;
+  auto add = [&](const Key& key, const clpt_float4& l) {
+    mats.push_back(layered(1.0f, 0.0f, key.roughness, l));
+    clpt_float4 v = direction(key.theta);
+    v.w = float(kOn);
+    views.push_back(v);
+    keys.push_back(key);
+  };
+  for (double ior : iors)
+    for (float spec : speculars)
+      for (float r : roughs)
+        for (float th : thetas) add({ior, spec, r, th, false}, layer(ior, spec));
+  for (float r : roughs)
+    for (float th : thetas) add({2.5, 1.0f, r, th, true}, layer(2.5, 1.0f, 1.0f, 0.5f, 0.1f));
+  const std::vector<Albedo> a = furnace(mats, views, 1024, 256, 17u);
+  double worst = 0.0, worst_noise = 0.0;
+  std::printf("white dielectric furnace with compensation: worst |albedo - 1| per ior (over specular, "
+              "roughness, angle)\n");
+  for (size_t i = 0; i < sizeof(iors) / sizeof(iors[0]); ++i) {
+    double w = 0.0;
+    for (size_t k = 0; k < keys.size(); ++k)
+      if (!keys[k].coloured && keys[k].ior == iors[i]) w = std::max(w, std::fabs(a[k].mean - 1.0));
+    std::printf("  ior %.2f (F0 %.4f): %.2e\n", iors[i], double(layer(iors[i], 1.0f).x), w);
+  }
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const Key& key = keys[k];
+    std::ostringstream what;
+    what << "ior " << key.ior << (key.coloured ? " coloured" : "") << ", specular " << key.specular << ", roughness "
+         << key.roughness << ", θo " << key.theta << "°: albedo " << a[k].mean << " ± " << a[k].stderr_mc
+         << " (blue " << a[k].mean_blue << ")";
+    worst_noise = std::max(worst_noise, a[k].stderr_mc);
+    EXPECT_NEAR(a[k].mean, 1.0, 5e-3) << what.str();
+    worst = std::max(worst, std::fabs(a[k].mean - 1.0));
+    if (key.coloured) {
+      EXPECT_LT(a[k].mean_blue, a[k].mean) << what.str();
+      EXPECT_LE(a[k].mean_blue, 1.0 + 1e-3) << what.str();
+    } else {
+      EXPECT_NEAR(a[k].mean_blue, a[k].mean, 1e-6 + 1e-6 * a[k].mean) << what.str() << ": grey in, colour out";
+    }
+  }
+  std::printf("worst |albedo - 1| %.2e over %zu cases; largest standard error %.2e\n", worst, keys.size(), worst_noise);
+  EXPECT_LT(worst_noise, 1e-3);
+}
+
+// Sampling against the pdf with layers other than the default: a tinted, weakened layer, a high
+// IOR, F0 = 1 (ior 0), F0 = 0 (ior 1), and specular 0 (the cosine lobe alone), on and off.
+TEST_F(SpecularBsdfTest, ChiSquareSamplingMatchesPdfWithIorAndSpecular) {
+  const Case cases[] = {
+      {0.8f, 0.0f, 0.5f, 30.0f, kOn, layer(2.5, 0.7f, 1.0f, 0.5f, 0.25f)},
+      {0.5f, 0.0f, 0.2f, 70.0f, 0u, layer(5.0, 1.0f)},
+      {0.6f, 0.3f, 0.4f, 45.0f, kOn, layer(0.0, 1.0f, 0.3f, 0.6f, 0.9f)},
+      {0.7f, 0.0f, 0.8f, 20.0f, 0u, layer(1.0, 1.0f)},
+      {0.9f, 0.0f, 0.3f, 60.0f, kOn, layer(1.5, 0.0f)},
+      {0.4f, 0.0f, 0.25f, 80.0f, kOn, layer(1.33, 0.5f)},
+  };
+  chi_square(cases, int(sizeof(cases) / sizeof(cases[0])), 2468u);
+}
+
+// Es(F0, μ) from the F0 = 0 and 1/2 tables against the independent Monte Carlo estimate of the
+// compensated layer, Ess(F0)·(1 + F0 (1/E1 − 1)), at table nodes; EsAvg(F0) against the cosine-
+// weighted average of the lookup itself.
+TEST_F(SpecularBsdfTest, TablesForAnyF0MatchIndependentMonteCarlo) {
+  const int nodes[][2] = {{31, 31}, {12, 31}, {15, 20}, {31, 10}, {25, 6}, {12, 12}};
+  std::vector<clpt_float4> q;
+  for (float f0 : {0.0f, 0.2f, 0.7f})
+    for (const auto& n : nodes) {
+      const double x = n[0] / 31.0;
+      q.push_back(clpt_float4{float(x * x), float(n[1] / 31.0), f0, 0.0f});
+    }
+  const std::vector<clpt_float4> t = espec_f0(q);
+  uint64_t seed = 100;
+  for (size_t k = 0; k < q.size(); ++k) {
+    const McAlbedo e1 = mc_albedo(q[k].x, q[k].y, 1.0, 400000, seed++);
+    const McAlbedo ess = mc_albedo(q[k].x, q[k].y, q[k].z, 400000, seed++);
+    const double es = ess.mean * (1.0 + q[k].z * (1.0 / e1.mean - 1.0));
+    EXPECT_NEAR(t[k].x, es, 5.0 * ess.stderr_mc * (1.0 + q[k].z / e1.mean) + 5.0 * e1.stderr_mc + 3e-4)
+        << "Es at cos θ " << q[k].x << ", roughness " << q[k].y << ", F0 " << q[k].z;
+  }
+  for (float f0 : {0.0f, 0.3f, 0.9f})
+    for (float r : {0.0f, 0.55f, 1.0f}) {
+      const int n = 4096;
+      std::vector<clpt_float4> qq;
+      for (int i = 0; i < n; ++i) {
+        const double x = (i + 0.5) / n;
+        qq.push_back(clpt_float4{float(x * x), r, f0, 0.0f});
+      }
+      const std::vector<clpt_float4> v = espec_f0(qq);
+      double avg = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double x = (i + 0.5) / n;
+        avg += 4.0 * v[i].x * x * x * x / n;
+      }
+      EXPECT_NEAR(v[0].y, avg, 2e-5) << "EsAvg at roughness " << r << ", F0 " << f0;
+    }
+}
+
+// A grey sphere (base 0.5, flat-shaded) under a uniform environment of radiance 1: with
+// specularFactor 0, or a specularTexture whose A is 0, it is the Lambertian base alone and every
+// ring returns 0.5; with the default layer the specular reflection makes it brighter (the test
+// can fail).
+TEST(BsdfRender, SpecularZeroSphereIsLambertian) {
+  CLPT_REQUIRE_API_DEVICE();
+  clpt_context ctx = clpt_test::api_fixture().ctx;
+  const uint32_t w = 40, h = 40, spp = 64;
+  const std::vector<uint8_t> clear = {255, 255, 255, 0};
+  const std::string texture_uri = clpt_test::data_uri("image/png", clpt_test::encode_png8(1, 1, 4, clear));
+  struct Run {
+    const char* name;
+    const char* members;  // material extensions
+    bool texture;
+    bool lambertian;
+  };
+  const Run runs[] = {
+      {"specularFactor 0", "\"KHR_materials_specular\":{\"specularFactor\":0}", false, true},
+      {"specularTexture A 0", "\"KHR_materials_specular\":{\"specularTexture\":{\"index\":0}}", true, true},
+      {"default layer", "", false, false},
+  };
+  for (const Run& run : runs) {
+    clpt_test::GltfBuilder b;
+    clpt_test::GltfMaterial m;
+    m.base[0] = m.base[1] = m.base[2] = 0.5f;
+    m.metallic = 0.0f;
+    m.roughness = 0.4f;
+    b.materials.push_back(m);
+    b.meshes.push_back(clpt_test::uv_sphere(0, 0, 0, 1, 48, 96, 0));
+    b.meshes.back().normals.clear();
+    if (run.texture) {
+      b.image_uris.push_back(texture_uri);
+      b.textures.push_back({0, -1});
+      b.meshes.back().uvs.assign(2 * (b.meshes.back().positions.size() / 3), 0.5f);
+    }
+    b.camera = true;
+    b.extensions_used.push_back("KHR_materials_specular");
+    std::string js = b.json();
+    if (*run.members) js = clpt_test::with_material_extensions(js, 0, run.members);
+    clpt_scene s = nullptr;
+    ASSERT_EQ(clpt_scene_load_memory(ctx, js.data(), js.size(), nullptr, "specular", &s), CLPT_OK)
+        << clpt_context_last_error(ctx);
+    clpt_renderer_settings rs;
+    clpt_renderer_settings_default(&rs);
+    rs.width = w;
+    rs.height = h;
+    rs.max_depth = 4;
+    rs.seed = 9;
+    rs.background[0] = rs.background[1] = rs.background[2] = 1.0f;
+    clpt_renderer r = nullptr;
+    ASSERT_EQ(clpt_renderer_create(ctx, s, clpt_test::api_fixture().device, &rs, &r), CLPT_OK)
+        << clpt_context_last_error(ctx);
+    ASSERT_EQ(clpt_renderer_render(r, spp), CLPT_OK) << clpt_renderer_last_error(r);
+    std::vector<float> sums(size_t(w) * h * 4);
+    std::vector<uint32_t> counts(size_t(w) * h);
+    ASSERT_EQ(clpt_renderer_read_sums(r, sums.data(), counts.data(), size_t(w) * h), CLPT_OK);
+    clpt_renderer_release(r);
+    clpt_scene_release(s);
+    const double tan_half = std::tan(0.5 * 0.7), radius_px = (1.0 / std::sqrt(8.0)) / tan_half * 0.5 * h;
+    const double edges[] = {0.0, 0.5, 0.8, 0.95};
+    double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
+    int n[3] = {0, 0, 0};
+    for (uint32_t y = 0; y < h; ++y)
+      for (uint32_t x = 0; x < w; ++x) {
+        const size_t p = size_t(y) * w + x;
+        if (sums[p * 4 + 3] < 0.999f * counts[p]) continue;
+        const double v = sums[p * 4 + 1] / counts[p];
+        const double rho = std::hypot(x + 0.5 - 0.5 * w, y + 0.5 - 0.5 * h) / radius_px;
+        for (int ring = 0; ring < 3; ++ring)
+          if (rho >= edges[ring] && rho < edges[ring + 1]) {
+            sum[ring] += v;
+            sum2[ring] += v * v;
+            ++n[ring];
+          }
+      }
+    std::printf("grey sphere, %-20s:", run.name);
+    for (int ring = 0; ring < 3; ++ring) {
+      ASSERT_GT(n[ring], 10) << run.name << ", ring " << ring;
+      const double mean = sum[ring] / n[ring];
+      const double se = std::sqrt(std::max(0.0, sum2[ring] / n[ring] - mean * mean) / n[ring]);
+      std::printf(" %.4f ± %.4f", mean, se);
+      if (run.lambertian) {
+        EXPECT_NEAR(mean, 0.5, 5e-3) << run.name << ", ring " << ring;
+      } else {
+        EXPECT_GT(mean, 0.51) << run.name << ", ring " << ring << ": the default layer reflects";
+      }
+    }
+    std::printf("\n");
   }
 }
 

@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "gltf_builder.h"
+#include "gltf_material_ext.h"
 #include "png_util.h"
 #include "scene/mipmap.h"
 #include "scene/pack.h"
@@ -278,6 +279,119 @@ TEST(Materials, BadReferencesAreErrorsNamingTheField) {
     const clpt::Error e = load_error(b.json());
     EXPECT_MESSAGE(e, "KHR_texture_transform");
     EXPECT_MESSAGE(e, "scale");
+  }
+}
+
+// ---- KHR_materials_ior and KHR_materials_specular ----
+
+TEST(Materials, IorAndSpecularFactorsAndTextures) {
+  GltfBuilder b = textured(2);
+  b.image_uris[1] = png_uri(1, 1, 4, [](int, int, int c) { return uint8_t(c == 3 ? 51 : 200); });
+  b.extensions_used = {"KHR_materials_ior", "KHR_materials_specular", "KHR_texture_transform"};
+  b.meshes[0].uvs1 = {0, 0, 1, 0, 1, 1, 0, 1};
+  const std::string js = clpt_test::with_material_extensions(
+      b.json(), 0,
+      "\"KHR_materials_ior\":{\"ior\":1.33},\"KHR_materials_specular\":{\"specularFactor\":0.6,"
+      "\"specularColorFactor\":[1.2,0.5,0],\"specularTexture\":{\"index\":1,\"texCoord\":1},"
+      "\"specularColorTexture\":{\"index\":0,\"extensions\":{\"KHR_texture_transform\":{\"scale\":[2,3]}}}}");
+  const clpt::Scene s = load(js);
+  const clpt::SceneMaterial& m = s.materials[0];
+  EXPECT_FLOAT_EQ(m.ior, 1.33f);
+  EXPECT_FLOAT_EQ(m.specular, 0.6f);
+  EXPECT_EQ(m.specular_color, glm::vec3(1.2f, 0.5f, 0.0f));
+  EXPECT_EQ(m.specular_texture.texture, 1);
+  EXPECT_EQ(m.specular_texture.texcoord, 1u);
+  EXPECT_EQ(m.specular_color_texture.texture, 0);
+  EXPECT_EQ(m.specular_color_texture.scale, glm::vec2(2.0f, 3.0f));
+  // Both images are decoded (the slots are rendered); TEXCOORD_1 is loaded for the texture.
+  EXPECT_EQ(s.images[0].width, 1u);
+  EXPECT_EQ(s.images[1].width, 1u);
+  EXPECT_EQ(s.texcoords[1].size(), s.positions.size());
+  for (const std::string& w : s.warnings) EXPECT_EQ(w.find("KHR_materials"), std::string::npos) << w;
+
+  const clpt::PackedScene p = clpt::pack_scene(s);
+  const Material& d = p.materials[0];
+  const double f0 = (0.33 / 2.33) * (0.33 / 2.33);
+  EXPECT_NEAR(d.specular.x, f0 * 1.2, 1e-7);
+  EXPECT_NEAR(d.specular.y, f0 * 0.5, 1e-7);
+  EXPECT_EQ(d.specular.z, 0.0f);
+  EXPECT_FLOAT_EQ(d.specular.w, 0.6f);
+  ASSERT_EQ(p.textures.size(), 2u);
+  EXPECT_NE(d.specular_texture.texture, CLPT_INVALID_INDEX);
+  EXPECT_EQ(d.specular_texture.texcoord, 1u);
+  EXPECT_NE(d.specular_color_texture.texture, CLPT_INVALID_INDEX);
+  EXPECT_NEAR(d.specular_color_texture.m00, 2.0f, 1e-6f);
+  EXPECT_NEAR(d.specular_color_texture.m11, 3.0f, 1e-6f);
+  EXPECT_EQ(p.features & (CLPT_FEATURE_SPECULAR | CLPT_FEATURE_SPECULAR_TEXTURES | CLPT_FEATURE_TEXTURES |
+                          CLPT_FEATURE_TEXCOORD_1),
+            CLPT_FEATURE_SPECULAR | CLPT_FEATURE_SPECULAR_TEXTURES | CLPT_FEATURE_TEXTURES | CLPT_FEATURE_TEXCOORD_1);
+  const std::string defines = clpt::feature_defines(p.features);
+  EXPECT_NE(defines.find("-DCLPT_HAS_SPECULAR_TEXTURES"), std::string::npos) << defines;
+  // The specular colour image is colour (sRGB), the specular image data: texel 200 stays raw in
+  // the data texture's level 0.
+  EXPECT_EQ(p.texels.size(), 2u);
+}
+
+// Without the extensions, and with the extensions at their defaults (ior 1.5, specular 1, colour
+// 1), the layer is the bits of the default one (F0 0.04f, the constant of the default kernel) and
+// the scene needs no specular code; ior 1 and 0 give F0 0 and 1.
+TEST(Materials, DefaultLayerNeedsNoSpecularFeature) {
+  auto packed = [](const std::string& members) {
+    GltfBuilder b;
+    b.materials.push_back(GltfMaterial{});
+    b.meshes.push_back(quad());
+    const std::string js = b.json();
+    return clpt::pack_scene(load(members.empty() ? js : clpt_test::with_material_extensions(js, 0, members)));
+  };
+  for (const char* members : {"", "\"KHR_materials_ior\":{\"ior\":1.5}", "\"KHR_materials_ior\":{}",
+                              "\"KHR_materials_specular\":{\"specularFactor\":1,\"specularColorFactor\":[1,1,1]}"}) {
+    const clpt::PackedScene p = packed(members);
+    EXPECT_EQ(p.materials[0].specular.x, 0.04f) << members;
+    EXPECT_EQ(p.materials[0].specular.z, 0.04f) << members;
+    EXPECT_EQ(p.materials[0].specular.w, 1.0f) << members;
+    EXPECT_EQ(p.features & (CLPT_FEATURE_SPECULAR | CLPT_FEATURE_SPECULAR_TEXTURES), 0u) << members;
+  }
+  const clpt::PackedScene one = packed("\"KHR_materials_ior\":{\"ior\":1}");
+  EXPECT_EQ(one.materials[0].specular.x, 0.0f);
+  EXPECT_TRUE(one.features & CLPT_FEATURE_SPECULAR);
+  const clpt::PackedScene zero = packed("\"KHR_materials_ior\":{\"ior\":0}");
+  EXPECT_EQ(zero.materials[0].specular.y, 1.0f);
+  const clpt::PackedScene off = packed("\"KHR_materials_specular\":{\"specularFactor\":0}");
+  EXPECT_EQ(off.materials[0].specular.w, 0.0f);
+  EXPECT_EQ(off.materials[0].specular.x, 0.04f);
+  EXPECT_TRUE(off.features & CLPT_FEATURE_SPECULAR);
+  EXPECT_FALSE(off.features & CLPT_FEATURE_SPECULAR_TEXTURES);
+}
+
+// (NaN and infinities cannot be written in JSON: the parser refuses them before the material is
+// read, tests/data/bad/alpha_cutoff_nan.gltf.)
+TEST(Materials, BadIorAndSpecularAreErrorsNamingTheField) {
+  struct Bad {
+    const char* members;
+    const char* part;
+  };
+  const Bad bad[] = {
+      {"\"KHR_materials_ior\":{\"ior\":-1}", "extensions.KHR_materials_ior.ior -1"},
+      {"\"KHR_materials_ior\":{\"ior\":0.5}", "extensions.KHR_materials_ior.ior 0.5"},
+      {"\"KHR_materials_ior\":{\"ior\":\"glass\"}", "extensions.KHR_materials_ior.ior is not a number"},
+      {"\"KHR_materials_specular\":{\"specularFactor\":1.5}", "extensions.KHR_materials_specular.specularFactor 1.5"},
+      {"\"KHR_materials_specular\":{\"specularFactor\":-0.1}", "specularFactor -0.1 is outside [0, 1]"},
+      {"\"KHR_materials_specular\":{\"specularColorFactor\":[1,-1,0]}",
+       "extensions.KHR_materials_specular.specularColorFactor[1] -1"},
+      {"\"KHR_materials_specular\":{\"specularColorFactor\":[1,1]}", "specularColorFactor must have 3 components"},
+      {"\"KHR_materials_specular\":{\"specularTexture\":{\"index\":9}}",
+       "extensions.KHR_materials_specular.specularTexture: index 9"},
+      {"\"KHR_materials_specular\":{\"specularColorTexture\":{\"index\":0,\"texCoord\":-1}}",
+       "extensions.KHR_materials_specular.specularColorTexture.texCoord"},
+      {"\"KHR_materials_specular\":{\"specularColorTexture\":3}",
+       "extensions.KHR_materials_specular.specularColorTexture is not a textureInfo"},
+  };
+  for (const Bad& c : bad) {
+    GltfBuilder b = textured(1);
+    const clpt::Error e = load_error(clpt_test::with_material_extensions(b.json(), 0, c.members));
+    EXPECT_NE(e.status(), CLPT_OK) << c.members;
+    EXPECT_MESSAGE(e, c.part);
+    EXPECT_MESSAGE(e, "materials[0]");
   }
 }
 
@@ -566,7 +680,8 @@ TEST(Packing, ArraysOnlyWhenUsedAndFeatureDefines) {
   // Every feature's define.
   const std::string all = clpt::feature_defines(CLPT_FEATURE_ALL);
   for (const char* f : {"EMISSIVE", "SUN", "VERTEX_NORMALS", "TEXTURES", "NORMAL_MAPS", "VERTEX_COLORS",
-                        "ALPHA_MASK", "ALPHA_BLEND", "SINGLE_SIDED", "TEXCOORD_1"})
+                        "ALPHA_MASK", "ALPHA_BLEND", "SINGLE_SIDED", "TEXCOORD_1", "SPECULAR",
+                        "SPECULAR_TEXTURES"})
     EXPECT_NE(all.find(std::string("-DCLPT_HAS_") + f), std::string::npos) << f;
 
   // The "all features" packing fills every array.

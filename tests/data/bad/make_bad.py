@@ -200,6 +200,16 @@ def main():
          "materials[0]")
     gltf("roughness_out_of_range.gltf",
          lambda d: d["materials"][0]["pbrMetallicRoughness"].update(roughnessFactor=7), "roughnessFactor")
+    gltf("ior_between_zero_and_one.gltf",
+         lambda d: d["materials"][0].update(extensions={"KHR_materials_ior": {"ior": 0.5}}),
+         "extensions.KHR_materials_ior.ior")
+    gltf("specular_factor_out_of_range.gltf",
+         lambda d: d["materials"][0].update(extensions={"KHR_materials_specular": {"specularFactor": 2}}),
+         "extensions.KHR_materials_specular.specularFactor")
+    gltf("specular_texture_index.gltf",
+         lambda d: d["materials"][0].update(
+             extensions={"KHR_materials_specular": {"specularColorTexture": {"index": 5}}}),
+         "specularColorTexture")
 
     # ---- Extensions, cameras, lights ----
     gltf("extension_required_unsupported.gltf",
