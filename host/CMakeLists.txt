@@ -79,8 +79,8 @@ target_sources(clpt_lib PRIVATE ${_api_srcs})
 target_link_libraries(clpt_lib PUBLIC clpt_scene clpt_bvh clpt_film clpt_device clpt_core)
 
 # ---- Clients ----
-add_executable(clpt cli/main.cpp)
-target_link_libraries(clpt PRIVATE clpt_lib clpt_warnings)
+add_executable(clpt cli/main.cpp cli/bench.cpp cli/plot.cpp)
+target_link_libraries(clpt PRIVATE clpt_lib clpt_warnings nlohmann_json::nlohmann_json PkgConfig::STB)
 
 # ---- The viewer (`clpt view`): GLFW + OpenGL 3.3 core + Dear ImGui, built when all are found ----
 # Debian: libglfw3-dev, libgl-dev + libopengl-dev, libimgui-dev (its static library carries the

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bench.h"
 #include "clpt/clpt.h"
 #ifdef CLPT_HAVE_VIEWER
 #include "viewer/view_main.h"
@@ -41,6 +42,7 @@ const char* kMainHelp =
     "  view [SCENE]     interactive preview: a window showing the image converge, fly camera\n"
     "  info             list OpenCL platforms and devices\n"
     "  merge PARTS -o OUT  add partial renders (clpt render --partial) into one image\n"
+    "  bench            run time against error vs references, with peers (Mitsuba 3, Cycles)\n"
     "  help             this text\n"
     "\n"
     "`clpt <command> --help` describes a command's options.\n";
@@ -694,6 +696,7 @@ int main(int argc, char** argv) {
   if (cmd == "render") return cmd_render(argc - 2, argv + 2);
   if (cmd == "info") return cmd_info(argc - 2, argv + 2);
   if (cmd == "merge") return cmd_merge(argc - 2, argv + 2);
+  if (cmd == "bench") return clpt_cli::cmd_bench(argc - 2, argv + 2);
   if (cmd == "view") {
 #ifdef CLPT_HAVE_VIEWER
     return clpt_view_main(argc - 2, argv + 2);

@@ -79,3 +79,15 @@ add_test(NAME cli.partial_merge
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/partial_merge.sh ${CLPT_BIN} ${CLI_OUT}
                  ${CLPT_TEST_DEVICE})
 set_tests_properties(cli.partial_merge PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}")
+
+# `clpt bench` (issue 6, item 5): the 64² Cornell box against its committed reference at three
+# small time budgets, a peer whose Python is missing (skipped with a message); checks the CSV, the
+# falling error, the PNG plot and the summary (tests/cli/bench_smoke.cpp).
+clpt_cli_test(bench_help EXIT 0 REGEX "--peers" ARGS bench --help)
+clpt_cli_test(bench_no_out EXIT 1 REGEX "--out DIR is needed" ARGS bench)
+add_executable(clpt_bench_smoke bench_smoke.cpp)
+target_link_libraries(clpt_bench_smoke PRIVATE clpt_warnings PkgConfig::STB)
+add_test(NAME cli.bench_smoke
+         COMMAND clpt_bench_smoke ${CLPT_BIN} ${PROJECT_SOURCE_DIR}/tests/data ${CLI_OUT}/bench
+                 ${CLPT_TEST_DEVICE})
+set_tests_properties(cli.bench_smoke PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}" TIMEOUT 60)
