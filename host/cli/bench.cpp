@@ -504,6 +504,7 @@ bool write_outputs(const std::string& out, const std::vector<BenchConfig>& confi
         "|---|---|---:|---:|---|---:|---:|\n";
   for (const BenchConfig& c : configs) {
     std::map<std::string, double> t2, t3;
+    std::map<std::string, bool> first2, first3;  // already below at the first checkpoint: a bound
     std::map<std::string, std::string> s2, s3, last;
     for (const std::string& rn : renderers) {
       std::vector<Point> v;
@@ -513,6 +514,7 @@ bool write_outputs(const std::string& out, const std::vector<BenchConfig>& confi
       bool b2 = false, b3 = false;
       t2[rn] = time_to(v, 1e-2, &b2);
       t3[rn] = time_to(v, 1e-3, &b3);
+      first2[rn] = b2, first3[rn] = b3;
       auto show = [&](double t, bool before) {
         return t < 0 ? std::string("not reached") : (before ? "<= " : "") + fmt("%.3g s", t);
       };
@@ -520,7 +522,9 @@ bool write_outputs(const std::string& out, const std::vector<BenchConfig>& confi
       s3[rn] = show(t3[rn], b3);
       last[rn] = std::to_string(v.back().spp) + ", " + fmt("%.3g", v.back().seconds) + ", " + fmt("%.2e", v.back().relmse);
     }
-    auto ratio = [&](std::map<std::string, double>& t) -> std::string {
+    // A time measured at the first checkpoint is only an upper bound: the ratio is then a bound too
+    // (or unknown when both are bounds).
+    auto ratio = [&](std::map<std::string, double>& t, std::map<std::string, bool>& bound) -> std::string {
       if (!t.count("clpt")) return "-";
       double best = -1.0;
       std::string who;
@@ -528,13 +532,15 @@ bool write_outputs(const std::string& out, const std::vector<BenchConfig>& confi
         if (rn != "clpt" && v > 0 && (best < 0 || v < best)) best = v, who = rn;
       if (best < 0) return t.size() > 1 ? "no peer reached" : "-";
       if (t["clpt"] < 0) return "clpt not reached (" + who + fmt(" %.3g s)", best);
-      return fmt("%.2f", t["clpt"] / best) + " (vs " + who + ")";
+      const bool bc = bound["clpt"], bp = bound[who];
+      if (bc && bp) return "- (both below at the first checkpoint: start the budgets lower)";
+      return (bc ? "<= " : bp ? ">= " : "") + fmt("%.2f", t["clpt"] / best) + " (vs " + who + ")";
     };
     bool first = true;
     for (const std::string& rn : renderers) {
       if (!s2.count(rn)) continue;
       md << "| " << c.name << " | " << rn << " | " << s2[rn] << " | " << s3[rn] << " | " << last[rn] << " | "
-         << (first ? ratio(t2) : "") << " | " << (first ? ratio(t3) : "") << " |\n";
+         << (first ? ratio(t2, first2) : "") << " | " << (first ? ratio(t3, first3) : "") << " |\n";
       first = false;
     }
   }
@@ -571,7 +577,7 @@ int run_convergence(const Api& api, const std::string& refs_dir, const std::stri
   if (ec || metas.empty()) return fail(refs_dir + ": no *.meta.json references");
   std::sort(metas.begin(), metas.end());
   std::ofstream csv(out + "/convergence.csv");
-  csv << "reference,spp,seconds,relmse,relmse_minus_reference_noise\n";
+  csv << "reference,spp,seconds_per_render,relmse,relmse_minus_reference_noise\n";
   std::ostringstream md;
   md << "| reference | size | max depth | relMSE at 4 spp | at " << max_spp << " spp | reference noise | slope (log-log, "
      << "4 to " << max_spp << " spp) | -1 +- 0.1 |\n|---|---|---:|---:|---:|---:|---:|---|\n";
@@ -610,10 +616,6 @@ int run_convergence(const Api& api, const std::string& refs_dir, const std::stri
       if (!load_scene(api, c.scene, &scene, &err)) return fail(err);
       uint32_t flags = CLPT_RENDER_INDEPENDENT_SAMPLER | (c.energy_compensation ? CLPT_RENDER_ENERGY_COMPENSATION : 0u) |
                        (transparent ? CLPT_RENDER_TRANSPARENT : 0u);
-      clpt_renderer r = make_renderer(api, scene, c, flags, &err);
-      if (!r) return fail(name + ": " + err);
-      if ((bg[0] > 0 || bg[1] > 0 || bg[2] > 0) && clpt_renderer_set_background(r, bg) != CLPT_OK)
-        return fail(clpt_renderer_last_error(r));
       double ref_noise = 0.0;
       size_t n = 0;
       for (size_t i = 0; i < var.rgba.size(); ++i) {
@@ -629,17 +631,32 @@ int run_convergence(const Api& api, const std::string& refs_dir, const std::stri
       curve.label = name;
       curve.colour = plot_palette(mi);
       curve.marker = int(mi % 4);
-      double secs = 0.0, e4 = 0.0, elast = 0.0;
-      uint32_t total = 0;
+      double e4 = 0.0, elast = 0.0;
+      // Each point is the mean relMSE of independent renders (own seeds): one render's relMSE scatters
+      // and, for heavy-tailed integrands (sun glints), is biased low at few spp; averaging
+      // max(1, min(64, 1024 / spp)) renders gives E[relMSE] ~ 1/spp where the variance is finite.
       for (uint32_t spp = 4; spp <= max_spp; spp *= 2) {
-        auto t0 = Clock::now();
-        if (clpt_renderer_render(r, spp - total) != CLPT_OK || clpt_renderer_read_linear(r, img.data(), img.size()) != CLPT_OK)
-          return fail(name + ": " + clpt_renderer_last_error(r));
-        secs += since(t0);
-        total = spp;
-        const double e = rel_mse(img.data(), ref), ec2 = e - ref_noise;
+        const uint32_t reps = std::max(1u, std::min(64u, 1024u / spp));
+        double e_sum = 0.0, secs = 0.0;
+        for (uint32_t k = 0; k < reps; ++k) {
+          BenchConfig ck = c;
+          ck.seed = 7919u * spp + k;
+          clpt_renderer r = make_renderer(api, scene, ck, flags, &err);
+          if (!r) return fail(name + ": " + err);
+          if ((bg[0] > 0 || bg[1] > 0 || bg[2] > 0) && clpt_renderer_set_background(r, bg) != CLPT_OK)
+            return fail(clpt_renderer_last_error(r));
+          auto t0 = Clock::now();
+          if (clpt_renderer_render(r, spp) != CLPT_OK || clpt_renderer_read_linear(r, img.data(), img.size()) != CLPT_OK)
+            return fail(name + ": " + clpt_renderer_last_error(r));
+          secs += since(t0);
+          clpt_renderer_release(r);
+          e_sum += rel_mse(img.data(), ref);
+        }
+        const double e = e_sum / reps, ec2 = e - ref_noise;
+        secs /= reps;
         csv << name << "," << spp << "," << fmt("%.4f", secs) << "," << fmt("%.6e", e) << "," << fmt("%.6e", ec2) << "\n";
-        std::printf("  %-18s %5u spp %8.2f s  relMSE %.3e  minus reference noise %.3e\n", name.c_str(), spp, secs, e, ec2);
+        std::printf("  %-18s %5u spp (mean of %2u renders) %8.2f s  relMSE %.3e  minus reference noise %.3e\n",
+                    name.c_str(), spp, reps, secs, e, ec2);
         std::fflush(stdout);
         if (spp == 4) e4 = ec2;
         elast = ec2;
@@ -648,7 +665,6 @@ int run_convergence(const Api& api, const std::string& refs_dir, const std::stri
           curve.x.push_back(spp), curve.y.push_back(ec2);
         }
       }
-      clpt_renderer_release(r);
       clpt_scene_release(scene);
       double slope = NAN;
       if (xs.size() >= 2) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "scene/gltf_detail.h"
 
@@ -311,7 +312,9 @@ ScenePunctualLight convert_punctual_light(const Context& ctx, int light, int nod
   // The spec: range > 0 when given; undefined (tinygltf: 0) = infinite.
   if (!(src.range >= 0.0 && std::isfinite(src.range)))
     fail_at(ctx, CLPT_ERROR_INVALID_SCENE, what, "range " + number(src.range) + " is not a finite number > 0");
-  out.range = float(src.range);
+  // A positive range below the smallest normal float must stay positive (0 means "no range"):
+  // FLT_MIN lights nothing, as the tiny range does.
+  out.range = src.range > 0.0 ? std::max(float(src.range), std::numeric_limits<float>::min()) : 0.0f;
   const glm::dvec3 position(world * glm::dvec4(0.0, 0.0, 0.0, 1.0));
   if (!std::isfinite(position.x) || !std::isfinite(position.y) || !std::isfinite(position.z))
     fail_at(ctx, CLPT_ERROR_INVALID_SCENE, describe("node", node, ctx.model.nodes[size_t(node)].name),
