@@ -12,6 +12,7 @@
  *    layers' albedos blended: glTF's dielectric is a specular layer (reflectance 0.04 at normal
  *    incidence) over the diffuse base colour, a metal reflects its base colour, so
  *    albedo = mix(0.04 + 0.96·base, base, metallic), base = baseColorFactor × texture × COLOR_0;
+ *    with KHR_materials_ior / _specular the dielectric's s·F0 + (1 − s·max(F0))·base;
  *  - normal: the world-space shading normal (normal map applied), turned to the side the ray came
  *    from;
  *  - depth: the distance along the camera ray from the eye (perspective) or the image plane
@@ -70,7 +71,15 @@ __kernel void aov(__constant const RenderParams* params, __global const BvhNode*
     Material mat = scene.materials[sh.material];
     material_evaluate(&scene, &sh, &mat);
     const float3 base = clamp(xyz(mat.base_color), 0.0f, 1.0f);
-    const float3 albedo = mix(0.04f + 0.96f * base, base, clamp(mat.metallic, 0.0f, 1.0f));
+#ifdef CLPT_HAS_SPECULAR
+    /* KHR_materials_ior / _specular: the dielectric layer's F0 and weight s (kernels/bsdf_gltf.cl). */
+    const float3 f0 = fmin(xyz(mat.specular), (float3)(1.0f));
+    const float s_layer = clamp(mat.specular.w, 0.0f, 1.0f);
+    const float3 dielectric = s_layer * f0 + (1.0f - s_layer * fmax(f0.x, fmax(f0.y, f0.z))) * base;
+#else
+    const float3 dielectric = 0.04f + 0.96f * base;
+#endif
+    const float3 albedo = mix(dielectric, base, clamp(mat.metallic, 0.0f, 1.0f));
     float3 n = sh.shading_normal;
     if (dot(sh.geometric_normal, ray.direction) > 0.0f) n = -n;
     if (!all_finite(albedo) || !all_finite(n) || !isfinite(hit.t)) continue;

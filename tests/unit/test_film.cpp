@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "../gltf_builder.h"
+#include "../gltf_material_ext.h"
 #include "../test_util.h"
 #include "../zstats.h"
 #include "core/error.h"
@@ -965,6 +966,35 @@ TEST_F(RenderFixture, TransparentFilm) {
   EXPECT_EQ(z.failed, 0u) << "covered pixels differ between the transparent and opaque films (min p "
                           << z.min_p << ")";
   EXPECT_GT(z.tested, 100u);
+  clpt_scene_release(s);
+}
+
+// The albedo AOV follows KHR_materials_ior / _specular: the dielectric quad with ior 2 (F0 = 1/9),
+// specularFactor 0.5 and specularColorFactor (1, 0.5, 0.25) has albedo s·F0 + (1 − s·max F0)·base.
+TEST_F(RenderFixture, AovAlbedoFollowsIorAndSpecular) {
+  constexpr uint32_t W = 32, H = 24;
+  const std::string js = clpt_test::with_material_extensions(
+      two_quads(), 1,
+      "\"KHR_materials_ior\":{\"ior\":2.0},\"KHR_materials_specular\":{\"specularFactor\":0.5,"
+      "\"specularColorFactor\":[1.0,0.5,0.25]}");
+  clpt_scene s = load(js, "two quads, ior and specular");
+  clpt_renderer r = make(s, W, H, CLPT_RENDER_ENERGY_COMPENSATION, 3);
+  ASSERT_EQ(clpt_renderer_render_aovs(r, 4), CLPT_OK) << clpt_renderer_last_error(r);
+  std::vector<float> albedo(3 * W * H);
+  ASSERT_EQ(clpt_renderer_read_aov(r, CLPT_AOV_ALBEDO, albedo.data(), albedo.size()), CLPT_OK);
+  const double f0 = 1.0 / 9.0, colour[3] = {1.0, 0.5, 0.25}, sf = 0.5;
+  int checked = 0;
+  for (uint32_t py = 0; py < H; ++py)
+    for (uint32_t px = 0; px < W; ++px) {
+      if (pixel_cover(px, py, W, H) != 1) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double want = sf * f0 * colour[c] + (1.0 - sf * f0) * kBase[1][c];
+        EXPECT_NEAR(albedo[3 * (size_t(py) * W + px) + c], want, 1e-5) << px << "," << py << " channel " << c;
+      }
+      ++checked;
+    }
+  EXPECT_GT(checked, 30);
+  clpt_renderer_release(r);
   clpt_scene_release(s);
 }
 
