@@ -509,11 +509,13 @@ int main(int argc, char** argv) {
     else if (a == "--seconds") o.seconds = std::atof(next().c_str());
     else if (a == "--only") o.only = next();
     else {
-      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME]\n");
+      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME[,NAME...]]\n");
       return 2;
     }
   }
-  auto want = [&](const char* name) { return o.only.empty() || o.only == name; };
+  // --only takes a comma-separated list of sections; "options" and "pt" run only when named.
+  auto named = [&](const char* name) { return ("," + o.only + ",").find("," + std::string(name) + ",") != std::string::npos; };
+  auto want = [&](const char* name) { return o.only.empty() || named(name); };
 
   std::string cache = make_temp_dir();
   clpt_context ctx = context(cache);
@@ -783,8 +785,8 @@ int main(int argc, char** argv) {
 
   if (want("env")) env_section(ctx, dev, o.shared);
   // Only on request: minutes on a CPU (a GPU does it in about a minute).
-  if (o.only == "options") options_section(ctx, dev, o.shared, 20.0 * o.seconds);
-  if (o.only == "pt") pt_section(ctx, dev, o.shared, o.seconds, di.type == CLPT_DEVICE_GPU ? 8192u : 256u);
+  if (named("options")) options_section(ctx, dev, o.shared, 20.0 * o.seconds);
+  if (named("pt")) pt_section(ctx, dev, o.shared, o.seconds, di.type == CLPT_DEVICE_GPU ? 8192u : 256u);
 
   clpt_context_release(ctx);
   return 0;

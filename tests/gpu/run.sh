@@ -19,7 +19,8 @@
 # CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
 # work can be split over several 10-minute calls:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
-#   bench   clpt_bench and clpt_trace_bench on each of CLPT_GPU_DEVICES (default "nvidia cpu")
+#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all) and clpt_trace_bench on
+#           each of CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
@@ -83,7 +84,8 @@ fi
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
-  timeout 240 "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 > "$out/logs/bench-$dev.md" 2>&1
+  timeout 240 "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
+    ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} > "$out/logs/bench-$dev.md" 2>&1
   note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
@@ -97,25 +99,6 @@ done
 if want pt; then
 timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
 note ""; note "### clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt.md" >> "$summary"
-fi
-# Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
-# time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
-helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
-hdr=$shared/scenes/HDRI/courtyard.hdr
-if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
-  note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
-  for devs in nvidia cpu nvidia,cpu; do
-    timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
-      --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
-    note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
-  done
-fi
-# Traversal variants (issue #3): every variant of clpt_trace_bench on NVIDIA, hits checked.
-if want variants; then
-  timeout 240 "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
-    "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
-    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
-  note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $?)"; cat "$out/logs/variants.md" >> "$summary"
 fi
 # The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
 if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
@@ -132,6 +115,25 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
         --max-depth 65 --spp 256 --sampler $sampler -o "$out/logs/peer-clpt.exr" > "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" 2>&1
       note "clpt $sc --sampler $sampler (exit $?): $(grep -E 'rendered' "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" | tail -1)"
     done
+  done
+fi
+# Traversal variants (issue #3): every variant of clpt_trace_bench on NVIDIA, hits checked.
+if want variants; then
+  timeout 240 "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all --reps 3 "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+    "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
+    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
+  note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $?)"; cat "$out/logs/variants.md" >> "$summary"
+fi
+# Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
+# time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
+helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
+hdr=$shared/scenes/HDRI/courtyard.hdr
+if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
+  note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
+  for devs in nvidia cpu nvidia,cpu; do
+    timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
+      --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
+    note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
 # The stress suite's long run on NVIDIA (issue #7): paths, NaN/Inf, leaks, self-hits.
