@@ -687,7 +687,8 @@ int run_convergence(const Api& api, const std::string& refs_dir, const std::stri
   }
   std::ofstream mdf(out + "/convergence.md");
   mdf << "Convergence: clpt (independent sampler, the reference's settings from its meta.json) against each "
-         "reference, one progressive render a reference; relMSE minus the reference's own noise "
+         "reference; each point the mean relMSE of max(1, min(64, 1024 / spp)) independent renders (own "
+         "seeds); relMSE minus the reference's own noise "
          "(mean over pixels and channels of its variance of the mean / (r^2 + 0.01)); slope = least-squares "
          "fit of log relMSE on log spp over the points with a positive difference.\n\n"
       << md.str();
