@@ -309,7 +309,7 @@ struct CyclesCase {
 };
 
 // relMSE and 8×8-block relMSE of clpt (256 × 256) against a Cycles image.
-void cycles_rel_mse(const CyclesCase& c, double* rel, double* rel_blk8) {
+void cycles_rel_mse(const CyclesCase& c, double* rel, double* rel_blk8, double* mean_ratio = nullptr) {
   *rel = *rel_blk8 = -1;
   const std::string scene_path = clpt_test::shared_dir() + "/scenes/" + c.scene;
   const std::string ref_path = clpt_test::shared_dir() + "/references/" + c.reference;
@@ -327,8 +327,13 @@ void cycles_rel_mse(const CyclesCase& c, double* rel, double* rel_blk8) {
   if (b.empty()) return;
   *rel = rel_mse(b[0], ref, 1);
   *rel_blk8 = rel_mse(b[0], ref, 8);
-  std::printf("%s vs %s: clpt %u spp, relMSE %.3e, 8x8-block relMSE %.3e\n", c.scene, c.reference, c.spp, *rel,
-              *rel_blk8);
+  double st[3] = {0, 0, 0}, sr[3] = {0, 0, 0};  // whole-image means per channel
+  for (size_t i = 0; i < ref.rgba.size(); ++i)
+    if (i % 4 != 3) st[i % 4] += b[0][i], sr[i % 4] += ref.rgba[i];
+  if (mean_ratio)
+    for (int k = 0; k < 3; ++k) mean_ratio[k] = sr[k] > 0 ? st[k] / sr[k] : 0.0;
+  std::printf("%s vs %s: clpt %u spp, relMSE %.3e, 8x8-block relMSE %.3e, mean ratio %.4f %.4f %.4f\n", c.scene,
+              c.reference, c.spp, *rel, *rel_blk8, st[0] / sr[0], st[1] / sr[1], st[2] / sr[2]);
 }
 
 #define REQUIRE_SHARED(path)                                                                         \
@@ -351,6 +356,60 @@ TEST(CyclesReferences, CornellBoxPureDiffuseRelMse) {
   EXPECT_LT(rel, 1.2e-2);
   EXPECT_LT(blk, 8e-4);
 }
+
+// Textured glTF scenes against Cycles' Principled BSDF (Blender's glTF importer), lit by the scenes'
+// delta sun, energy compensation on (Cycles' multiscatter GGX), 32 spp. Two checks:
+//  - the whole-image mean per channel within 3 % of Cycles (measured on PoCL: WaterBottle 0.998 …
+//    0.999, Suzanne 0.989 … 1.001, RoughnessSpheresGrid 1.001; at 256 spp 0.995 … 1.016,
+//    tests/bench/RESULTS.md). Not for DamagedHelmet: 61 % of its energy is in sub-pixel sun glints
+//    (0.1 % of the pixels), which 32 spp has not found yet (0.83 … 0.87 here, 1.000 … 1.009 at 256 spp);
+//  - the relMSE of 8 × 8 block means (noise averaged out; what is left is the material difference)
+//    below about 2× its measured value: 9.5e-6, 3.7e-5, 1.75e-4, 7.9e-4. With the (r² + 0.01)
+//    denominator dark images weigh little: a uniform brightness error of 3 %, 7 %, 4.5 % and 17 %
+//    respectively would reach the bound on its own (sensitivity Σ b²/(b² + 0.01) of each reference).
+struct CyclesBound {
+  CyclesCase c;
+  const char* ref_file;  // for REQUIRE_SHARED
+  double block_bound;
+  double mean_tolerance;  // 0: not checked
+};
+
+void PrintTo(const CyclesBound& b, std::ostream* os) { *os << b.c.scene; }
+
+class CyclesTextured : public ::testing::TestWithParam<CyclesBound> {};
+
+TEST_P(CyclesTextured, MeanAndBlockRelMseWithinTheMaterialDifference) {
+  CLPT_REQUIRE_API_DEVICE();
+  const CyclesBound& b = GetParam();
+  REQUIRE_SHARED(std::string("references/") + b.ref_file);
+  REQUIRE_SHARED(std::string("scenes/") + b.c.scene);
+  double rel, blk, ratio[3] = {0, 0, 0};
+  cycles_rel_mse(b.c, &rel, &blk, ratio);
+  EXPECT_GE(rel, 0.0);
+  EXPECT_LT(blk, b.block_bound) << b.c.scene << ": per-pixel relMSE " << rel;
+  if (b.mean_tolerance > 0) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ratio[k], 1.0, b.mean_tolerance) << b.c.scene << " channel " << k;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenes, CyclesTextured,
+    ::testing::Values(
+        CyclesBound{{"WaterBottle/PF_WaterBottle_MR.cam.gltf", "WaterBottle/cycles_2048spp.exr", 65, 32,
+                     CLPT_RENDER_ENERGY_COMPENSATION},
+                    "WaterBottle/cycles_2048spp.exr", 2e-5, 0.03},
+        CyclesBound{{"Suzanne/Suzanne.cam.gltf", "Suzanne/cycles_2048spp.exr", 65, 32, CLPT_RENDER_ENERGY_COMPENSATION},
+                    "Suzanne/cycles_2048spp.exr", 7.5e-5, 0.03},
+        CyclesBound{{"RoughnessSpheresGrid/PBR_RoughnessLevels_Grid.cam.gltf", "RoughnessSpheresGrid/cycles_2048spp.exr",
+                     65, 32, CLPT_RENDER_ENERGY_COMPENSATION},
+                    "RoughnessSpheresGrid/cycles_2048spp.exr", 3.5e-4, 0.03},
+        CyclesBound{{"DamagedHelmet/DamagedHelmet.cam.gltf", "DamagedHelmet/cycles_2048spp.exr", 65, 32,
+                     CLPT_RENDER_ENERGY_COMPENSATION},
+                    "DamagedHelmet/cycles_2048spp.exr", 1.6e-3, 0.0}),
+    [](const ::testing::TestParamInfo<CyclesBound>& p) {
+      std::string n = p.param.c.scene;
+      return n.substr(0, n.find('/'));
+    });
 
 }  // namespace
 
