@@ -206,7 +206,9 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
 
 bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
   const bool gpu = queue_->device().info.type == CLPT_DEVICE_GPU;
-  const double target = gpu ? kTargetLaunchSecondsGpu : kTargetLaunchSecondsCpu;
+  const double target = config_.target_launch_seconds > 0.0 ? config_.target_launch_seconds
+                        : gpu                               ? kTargetLaunchSecondsGpu
+                                                            : kTargetLaunchSecondsCpu;
   if (uint64_t(next_sample_) + samples > uint64_t(UINT32_MAX)) {
     fail(CLPT_ERROR_INVALID_ARGUMENT, "sample indices " + std::to_string(next_sample_) + " + " +
                                           std::to_string(samples) + " reach 2^32 - 1");
@@ -225,12 +227,21 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
       return false;
     }
     uint32_t n = std::min(spp_per_launch_, samples - done);
-    auto t0 = Clock::now();
-    launch(next_sample_, n, 0, config_.height);
-    check_cl(clFinish(queue_->queue()), "clFinish", "rendering samples");
-    double dt = seconds_since(t0);
+    // One pass of n samples: the whole image, or row bands when a sample takes longer than the
+    // target (cancellation waits for the pass, so the film always holds whole passes).
+    const uint32_t height = config_.height;
+    const uint32_t band = rows_per_launch_ ? std::min(rows_per_launch_, height) : height;
+    double dt = 0.0, dt_band_max = 0.0;
+    for (uint32_t row = 0; row < height; row += band) {
+      auto t0 = Clock::now();
+      launch(next_sample_, n, row, std::min(band, height - row));
+      check_cl(clFinish(queue_->queue()), "clFinish", "rendering samples");
+      const double dtb = seconds_since(t0);
+      dt += dtb;
+      dt_band_max = std::max(dt_band_max, dtb);
+      ++stats_.launches;
+    }
     stats_.render_seconds += dt;
-    ++stats_.launches;
     if (ranges_.empty() || ranges_.back().second != next_sample_)
       ranges_.emplace_back(next_sample_, next_sample_);
     ranges_.back().second += n;
@@ -238,10 +249,21 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
     next_sample_ += n;
     done += n;
     if (config_.samples_per_launch == 0 && n == spp_per_launch_) {
-      // Aim the next launch at the target duration; grow at most 2× a step.
-      double per_sample = dt / n;
-      double want = per_sample > 0.0 ? target / per_sample : 2.0 * n;
-      spp_per_launch_ = static_cast<uint32_t>(std::clamp(want, 1.0, 2.0 * n));
+      if (n == 1 && dt_band_max > target) {
+        // One sample of a band is over the target: narrower bands (at least one row).
+        const double rows = double(band) * target / dt_band_max;
+        rows_per_launch_ = static_cast<uint32_t>(std::clamp(rows, 1.0, double(height)));
+      } else if (band < height) {
+        // Bands in use and under the target: widen them (at most 2× a step) before adding samples.
+        const double rows = dt_band_max > 0.0 ? double(band) * target / dt_band_max : 2.0 * band;
+        const uint32_t next = static_cast<uint32_t>(std::clamp(rows, 1.0, 2.0 * band));
+        rows_per_launch_ = next >= height ? 0u : next;
+      } else {
+        // Aim the next launch at the target duration; grow at most 2× a step.
+        double per_sample = dt / n;
+        double want = per_sample > 0.0 ? target / per_sample : 2.0 * n;
+        spp_per_launch_ = static_cast<uint32_t>(std::clamp(want, 1.0, 2.0 * n));
+      }
     }
   }
   read_nonfinite();
@@ -393,6 +415,7 @@ void Renderer::resize(uint32_t width, uint32_t height) {
     // Keep launches near their target duration: time per sample scales with the pixel count.
     double scaled = double(spp_per_launch_) * double(old_pixels) / double(pixels);
     spp_per_launch_ = static_cast<uint32_t>(std::clamp(scaled, 1.0, 65536.0));
+    rows_per_launch_ = 0;  // measured again at the new size
   }
 }
 

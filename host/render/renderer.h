@@ -21,6 +21,7 @@ struct RendererConfig {
   uint32_t seed = 0;
   glm::vec3 background{0.0f};
   uint32_t samples_per_launch = 0;  // 0: adaptive (launches of ~tens of ms)
+  double target_launch_seconds = 0.0;  // adaptive launches aim at this; 0: 0.03 s on GPUs, 0.25 s on CPUs
   uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION;  // CLPT_RENDER_* (kernels/shared/layout.h)
   std::string cache_dir;            // "" = no program cache
   bool kernel_werror = false;
@@ -113,6 +114,10 @@ class Renderer {
   uint32_t next_sample_ = 0;
   std::vector<std::pair<uint32_t, uint32_t>> ranges_;  // film_ranges()
   uint32_t spp_per_launch_ = 1;
+  // Rows per launch when one sample of the whole image takes longer than the target launch time
+  // (a large film on a slow device, a display GPU's watchdog): a pass is then several launches of
+  // row bands. 0: the whole image in one launch.
+  uint32_t rows_per_launch_ = 0;
   RendererStats stats_;
 
   // ---- Interactive changes (clpt view, issue 8) ----

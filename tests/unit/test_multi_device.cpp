@@ -4,6 +4,7 @@
 // loses no sample; split-and-merge through partial files is bit-identical to the whole.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -137,6 +138,29 @@ void expect_same_samples(const Film& a, const Film& b, uint32_t n) {
 }
 
 // ---- Two devices, one image ----
+
+// A sample that takes longer than the target launch time is rendered in row bands (a display
+// GPU's watchdog; issue #3): with a target of 1 ns every pass after the first is one launch a row.
+// The film must equal the one-launch-a-pass film bit for bit (the same samples, added in the same
+// order per pixel).
+TEST(Renderer, RowBandsGiveTheSameFilm) {
+  REQUIRE_SETUP();
+  TestSetup& s = setup();
+  constexpr uint32_t kSpp = 5;
+  const std::atomic<bool> kNeverCancel{false};
+  clpt::RendererConfig whole = config(1);
+  Renderer a(s.device, *s.sources, s.scene, s.packed, whole);
+  a.render(kSpp, kNeverCancel);
+  clpt::RendererConfig banded = config(0);
+  banded.target_launch_seconds = 1e-9;
+  Renderer b(s.device, *s.sources, s.scene, s.packed, banded);
+  b.render(kSpp, kNeverCancel);
+  EXPECT_EQ(a.stats().launches, uint64_t(kSpp));
+  EXPECT_EQ(b.stats().launches, uint64_t(1 + (kSpp - 1) * whole.height)) << "one launch a row after the first pass";
+  const Film fa = read(a), fb = read(b);
+  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
+  EXPECT_EQ(fa.counts, fb.counts);
+}
 
 TEST(MultiDevice, MergedFilmEqualsOneDeviceFilm) {
   REQUIRE_SETUP();
