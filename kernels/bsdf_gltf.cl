@@ -65,7 +65,21 @@
  * Normals") and cosine-weighted diffuse, chosen by an estimate of each lobe's albedo (with
  * compensation, the tables' albedos); the pdf is the mixture's, so the weight is the one-sample
  * balance-heuristic estimator of both lobes. Compensation adds no lobe of a new shape, so these two
- * keep covering f wherever it is > 0. */
+ * keep covering f wherever it is > 0.
+ *
+ * Effectively smooth (roughness² < CLPT_SMOOTH_ALPHA, where α would otherwise be clamped): the GGX
+ * lobe there is a spike (D up to ~3e5) that light sampling can only hit by chance, so next-event
+ * estimation of a small or delta light through it is unbiased but has enormous variance
+ * (fireflies). As pbrt-v4, Cycles and Mitsuba do, the specular layer (metal and dielectric) then
+ * is a delta lobe, an ideal mirror:
+ *   eval returns the diffuse base alone (the continuous part), weighted as above, the tables read
+ *     at their roughness-0 row (the mirror's); its pdf is (1 − p_spec)·cos/π;
+ *   sample picks the mirror direction with probability p_spec, weight = the specular layer's
+ *     albedo at μo over p_spec, pdf 0 and `delta` set (BsdfSample); else the cosine lobe.
+ *   The layer's albedo, V·H = μo for the mirror: off, Schlick's F(μo) of each layer (the α → 0
+ *   limit of F·Vis·D); on, the dielectric layer's Es(μo) of the tables (so a white dielectric still
+ *   reflects Es + (1 − Es) = 1) and the metal layer's F_b(μo)·E1(μo)·(1 + baseColor·k), which is
+ *   1 for F0 = 1 (k = 1/E1 − 1 as above, E1 ≈ 1 at this row but for grazing μo). */
 #ifndef CLPT_BSDF_GLTF_CL
 #define CLPT_BSDF_GLTF_CL
 
@@ -78,12 +92,19 @@
 
 /* Below this α the GGX lobe is numerically a mirror: keep α² representable and D finite. */
 #define CLPT_MIN_ALPHA 1.0e-3f
+/* Effectively smooth: a material with roughness² below this has a delta specular lobe (header).
+ * The same value as the clamp: a lobe is a delta lobe exactly where α would be clamped. */
+#define CLPT_SMOOTH_ALPHA CLPT_MIN_ALPHA
 
 typedef struct BsdfSample {
   float3 wi;     /* sampled direction (unit, world) */
-  float3 weight; /* f·|N·L| / pdf */
-  float pdf;     /* solid-angle pdf of wi; 0 = no sample */
+  float3 weight; /* f·|N·L| / pdf; for a delta lobe, its reflectance over the lobe's probability */
+  float pdf;     /* solid-angle pdf of wi (0 for a delta lobe: no density to MIS with) */
+  bool delta;    /* wi came from a delta lobe (a mirror): eval does not contain it */
 } BsdfSample;
+
+/* Whether the material's specular layer is a delta lobe. */
+bool gltf_is_smooth(float roughness) { return roughness * roughness < CLPT_SMOOTH_ALPHA; }
 
 float gltf_alpha(float roughness) { return fmax(roughness * roughness, CLPT_MIN_ALPHA); }
 
@@ -175,8 +196,9 @@ float3 ms_espec_rgb(float3 f, float e0, float eh) {
 typedef struct GltfLobes {
   float3 base;
   float metallic;
-  float roughness;
+  float roughness; /* the tables' row: 0 for a smooth material (its lobe is the mirror) */
   float alpha;
+  bool smooth;     /* gltf_is_smooth: the specular layer is a delta lobe */
   float n_dot_v;
   bool compensate; /* CLPT_RENDER_ENERGY_COMPENSATION */
   float k;         /* compensation: 1/E1(μo) − 1 (Turquin's specular scaling is 1 + F0·k) */
@@ -238,7 +260,8 @@ float gltf_specular_probability(const GltfLobes* l) {
 void gltf_lobes_setup(const Material* m, uint flags, float n_dot_v, GltfLobes* l) {
   l->base = xyz(m->base_color);
   l->metallic = m->metallic;
-  l->roughness = m->roughness;
+  l->smooth = gltf_is_smooth(m->roughness);
+  l->roughness = l->smooth ? 0.0f : m->roughness;
   l->alpha = gltf_alpha(m->roughness);
   l->n_dot_v = n_dot_v;
   l->compensate = (flags & CLPT_RENDER_ENERGY_COMPENSATION) != 0u;
@@ -252,19 +275,19 @@ void gltf_lobes_setup(const Material* m, uint flags, float n_dot_v, GltfLobes* l
   l->w_max = ms_f0_weights(l->f0_max);
   l->es_layer = 0.0f;
   if (l->compensate) {
-    l->k = 1.0f / ms_e1(n_dot_v, m->roughness) - 1.0f;
-    const float e0 = ms_espec0(n_dot_v, m->roughness), eh = ms_espech(n_dot_v, m->roughness);
+    l->k = 1.0f / ms_e1(n_dot_v, l->roughness) - 1.0f;
+    const float e0 = ms_espec0(n_dot_v, l->roughness), eh = ms_espech(n_dot_v, l->roughness);
     l->es_o = l->specular * ms_espec_mix(l->w_max, e0, eh);
     l->es_layer = l->specular * luminance(ms_espec_rgb(l->f0, e0, eh));
-    const float avg = l->specular * ms_espec_mix(l->w_max, ms_espec0_avg(m->roughness), ms_espech_avg(m->roughness));
+    const float avg = l->specular * ms_espec_mix(l->w_max, ms_espec0_avg(l->roughness), ms_espech_avg(l->roughness));
     /* s·F0m → 1 reflects everything (EsAvg → 1, Es(μo) → 1): no base left, and no 0/0. */
     l->diffuse_norm = avg < 1.0f - 1.0e-4f ? (1.0f - l->es_o) / (1.0f - avg) : 0.0f;
   }
 #else
   if (l->compensate) {
-    l->k = 1.0f / ms_e1(n_dot_v, m->roughness) - 1.0f;
-    l->es_o = ms_espec(n_dot_v, m->roughness);
-    l->diffuse_norm = (1.0f - l->es_o) / (1.0f - ms_espec_avg(m->roughness));
+    l->k = 1.0f / ms_e1(n_dot_v, l->roughness) - 1.0f;
+    l->es_o = ms_espec(n_dot_v, l->roughness);
+    l->diffuse_norm = (1.0f - l->es_o) / (1.0f - ms_espec_avg(l->roughness));
   }
 #endif
   l->p_spec = gltf_specular_probability(l);
@@ -324,10 +347,43 @@ float3 gltf_lobes_eval(const GltfLobes* l, float3 n, float3 wo, float3 wi, float
 #endif
 
   float p_spec = l->p_spec;
-  float pdf_spec = d * ggx_g1(n_dot_v, alpha) / (4.0f * n_dot_v);
   float pdf_diff = n_dot_l * CLPT_INV_PI;
+  if (l->smooth) {
+    /* The delta lobe has no value at any direction eval is asked about: the continuous part. */
+    *pdf = (1.0f - p_spec) * pdf_diff;
+    return diffuse * n_dot_l;
+  }
+  float pdf_spec = d * ggx_g1(n_dot_v, alpha) / (4.0f * n_dot_v);
   *pdf = p_spec * pdf_spec + (1.0f - p_spec) * pdf_diff;
   return (specular + diffuse) * n_dot_l;
+}
+
+/* Reflectance of a smooth material's delta lobe towards the mirror direction (V·H = N·V = μo):
+ * the albedo of the specular layer at μo (header). */
+float3 gltf_delta_reflectance(const GltfLobes* l) {
+  float3 base = l->base;
+  float metallic = l->metallic;
+  float fw = schlick_weight(l->n_dot_v);
+  float3 f_b = base + (1.0f - base) * fw;
+  if (l->compensate) {
+    /* E1·(1 + F0·k) = (1 + F0·k) / (1 + k), Turquin's compensated metal layer at this row. */
+    float3 metal = f_b * (1.0f + base * l->k) / (1.0f + l->k);
+#ifdef CLPT_HAS_SPECULAR
+    const float e0 = ms_espec0(l->n_dot_v, l->roughness), eh = ms_espech(l->n_dot_v, l->roughness);
+    float3 dielectric = l->specular * ms_espec_rgb(l->f0, e0, eh);
+#else
+    float3 dielectric = (float3)(l->es_o);
+#endif
+    return (1.0f - metallic) * dielectric + metallic * metal;
+  }
+#ifdef CLPT_HAS_SPECULAR
+  float s = l->specular;
+  float3 f0 = mix(s * l->f0, base, metallic);
+  float3 f90 = (float3)(mix(s, 1.0f, metallic));
+  return f0 + (f90 - f0) * fw;
+#else
+  return (1.0f - metallic) * (0.04f + 0.96f * fw) + metallic * f_b;
+#endif
 }
 
 /* f·|N·L| and the sampling pdf for wi. */
@@ -357,19 +413,28 @@ float3 ggx_sample_visible_normal(float3 v, float alpha, float u0, float u1) {
 }
 
 /* Draws wi from the mixture with three uniform numbers. Returns false (pdf 0) when the sampled
- * direction is below the surface or carries nothing. */
+ * direction is below the surface or carries nothing. A smooth material's delta lobe returns the
+ * mirror direction with pdf 0 and `delta` set (the caller must not MIS-weight what it finds). */
 bool gltf_bsdf_sample(const Material* m, uint flags, float3 n, float3 wo, float u_lobe, float u0, float u1,
                              BsdfSample* s) {
   s->pdf = 0.0f;
   s->weight = (float3)(0.0f);
+  s->delta = false;
   float n_dot_v = dot(n, wo);
   if (n_dot_v <= 0.0f) return false;
   GltfLobes l;
   gltf_lobes_setup(m, flags, n_dot_v, &l);
+  if (l.smooth && u_lobe < l.p_spec) {
+    /* The delta lobe: the mirror direction, no density (pdf 0), its reflectance / p_spec. */
+    s->wi = normalize(2.0f * n_dot_v * n - wo);
+    s->weight = gltf_delta_reflectance(&l) / l.p_spec;
+    s->delta = true;
+    return true;
+  }
   float3 t, b;
   make_basis(n, &t, &b);
   float3 wi;
-  if (u_lobe < l.p_spec) {
+  if (!l.smooth && u_lobe < l.p_spec) {
     float3 v = to_local(wo, t, b, n);
     float3 h = ggx_sample_visible_normal(v, l.alpha, u0, u1);
     float3 lv = 2.0f * dot(v, h) * h - v;

@@ -60,7 +60,7 @@ typedef struct Lights {
 
 /* Radiance that a ray escaping along unit `dir` finds: the environment (else the constant
  * background) and the sun's disc, each MIS-weighted against its light sampling when the ray was
- * BSDF-sampled with density bsdf_pdf (0: a camera ray, weight 1). */
+ * BSDF-sampled with density bsdf_pdf (0: a camera ray or a delta lobe, weight 1). */
 float3 escaped_radiance(__constant const RenderParams* params, const Lights* lights, float3 dir,
                         float bsdf_pdf) {
   float3 le;
@@ -110,7 +110,8 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
   float3 radiance = (float3)(0.0f);
   float3 throughput = (float3)(1.0f);
   float alpha = 0.0f;
-  float prev_bsdf_pdf = 0.0f; /* 0: the previous vertex was the camera (no MIS on emission) */
+  float prev_bsdf_pdf = 0.0f; /* 0: the previous vertex was the camera or a delta lobe (no MIS on
+                               * emission) */
 
   for (uint depth = 0;; ++depth) {
     Hit hit;
@@ -365,10 +366,13 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
     if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) break;
     if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
     throughput *= bs.weight;
-    prev_bsdf_pdf = bs.pdf;
-    /* The cone continues from here, widened by the lobe (kernels/material.cl). */
+    /* A delta lobe (a smooth material's mirror) is invisible to light sampling, so what its ray
+     * finds takes the full contribution: pdf 0, as for a camera ray. */
+    prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
+    /* The cone continues from here, widened by the lobe (kernels/material.cl); a mirror keeps
+     * its spread. */
     cone.width = cone_w;
-    cone.spread += 2.0f * gltf_alpha(mat.roughness);
+    cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
 
     /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
     float u_rr = u_lobe_rr.y;

@@ -5,6 +5,7 @@
 #include "bsdf_gltf.cl"
 #include "sampler.h"
 
+/* Samples: wi_pdf = (wi, pdf), weight = (weight, 1 if from a delta lobe else 0); zeros when none. */
 __kernel void bsdf_sample_test(__global const Material* material, float4 wo, uint flags, uint seed,
                                __global float4* wi_pdf, __global float4* weight) {
   uint i = (uint)get_global_id(0);
@@ -17,7 +18,7 @@ __kernel void bsdf_sample_test(__global const Material* material, float4 wo, uin
   float3 n = (float3)(0.0f, 0.0f, 1.0f);
   if (gltf_bsdf_sample(&m, flags, n, normalize(xyz(wo)), u_lobe, u0, u1, &bs)) {
     wi_pdf[i] = (float4)(bs.wi, bs.pdf);
-    weight[i] = (float4)(bs.weight, 0.0f);
+    weight[i] = (float4)(bs.weight, bs.delta ? 1.0f : 0.0f); /* w: 1 for a delta-lobe sample */
   } else {
     wi_pdf[i] = (float4)(0.0f);
     weight[i] = (float4)(0.0f);

@@ -663,6 +663,133 @@ TEST(BsdfRender, WhiteSphereFurnaceMatchesTheEnvironment) {
   }
 }
 
+// ---- Effectively smooth materials (roughness² < CLPT_SMOOTH_ALPHA = 1e-3): a delta lobe ----
+
+// Schlick's F at μ.
+double schlick(double f0, double mu) { return f0 + (1.0 - f0) * std::pow(1.0 - mu, 5.0); }
+
+// The rays of a smooth material: a delta-lobe sample is exactly the mirror direction, with pdf 0,
+// the delta flag and a weight of the layer's reflectance over the lobe's probability (white metal
+// with F0 = 1: 1 exactly); every other sample is the cosine lobe, and eval (what light sampling
+// and MIS see) holds no spike: towards the mirror direction it is the diffuse base alone
+// (f·cos/cos = (1 − Es-ish)·base/π, far below what the α = 1e-3 GGX lobe gave there, ~1e5).
+TEST_F(BsdfTest, SmoothSampleIsTheMirrorAndEvalHasNoSpike) {
+  struct S {
+    float base, metallic, roughness, theta;
+    uint32_t flags;
+  };
+  const S cases[] = {{1.0f, 1.0f, 0.0f, 30.0f, kOn}, {0.8f, 0.0f, 0.0f, 50.0f, kOn}, {0.8f, 0.0f, 0.02f, 70.0f, 0u},
+                     {0.5f, 0.5f, 0.0f, 10.0f, kOn}, {0.9f, 1.0f, 0.02f, 80.0f, 0u}};
+  for (const S& sc : cases) {
+    Case c{sc.base, sc.metallic, sc.roughness, sc.theta, sc.flags};
+    std::vector<clpt_float4> wi_pdf, weight;
+    sample(c, 31u, &wi_pdf, &weight);
+    const clpt_float4 wo = wo_of(c);
+    size_t delta = 0, diffuse = 0;
+    for (size_t i = 0; i < kSamples; i += 7) {
+      const clpt_float4& s = wi_pdf[i];
+      if (weight[i].w == 1.0f) {
+        ++delta;
+        ASSERT_EQ(s.w, 0.0f) << "a delta sample has no density";
+        ASSERT_NEAR(s.x, -wo.x, 1e-6f) << "sample " << i;
+        ASSERT_NEAR(s.y, -wo.y, 1e-6f) << "sample " << i;
+        ASSERT_NEAR(s.z, wo.z, 1e-6f) << "sample " << i;
+        if (sc.base == 1.0f && sc.metallic == 1.0f) {
+          ASSERT_NEAR(weight[i].x, 1.0f, 1e-5f) << "F0 = 1 mirror";
+        }
+      } else if (s.w > 0.0f) {
+        ++diffuse;
+        ASSERT_LE(s.w, s.z / kPi * 1.0001 + 1e-7) << "the continuous pdf is at most the cosine lobe's";
+      }
+    }
+    if (sc.metallic == 1.0f) {
+      EXPECT_EQ(diffuse, 0u) << "a metal has no diffuse lobe";
+      EXPECT_GT(delta, 0u);
+    } else {
+      EXPECT_GT(delta, 0u);
+      EXPECT_GT(diffuse, 0u);
+    }
+    // eval at the mirror direction and 0.06° beside it: only the diffuse part, smooth in direction.
+    // The diffuse base can exceed (1 − m)·base/π only by 1/(1 − EsAvg) (< 1.1) with compensation.
+    const double cr = std::cos(0.001), sn = std::sin(0.001);
+    const clpt_float4 mirror{-wo.x, -wo.y, wo.z, 0.0f};
+    const clpt_float4 beside{float(-wo.x * cr + wo.z * sn), -wo.y, float(wo.z * cr + wo.x * sn), 0.0f};
+    const std::vector<clpt_float4> v = eval(c, {mirror, beside});
+    const double cos_i[2] = {wo.z, beside.z};
+    const double f_max = (1.0 - sc.metallic) * sc.base / kPi / 0.9;
+    double f[2];
+    for (int k = 0; k < 2; ++k) {
+      f[k] = v[k].x / cos_i[k];
+      EXPECT_LE(f[k], f_max + 1e-7) << "eval towards the mirror, roughness " << sc.roughness;
+      EXPECT_LE(v[k].w, cos_i[k] / kPi * 1.0001) << "the continuous pdf is at most the cosine lobe's";
+    }
+    EXPECT_NEAR(f[0], f[1], 1e-2 * f[0] + 1e-7) << "no spike at the mirror direction";
+  }
+}
+
+// White furnace below the threshold (roughness 0 and 0.02) for a white metal (F0 = 1) and a white
+// dielectric, view angles 0…85°, compensation on and off: the delta lobe's reflectance plus the
+// diffuse base's albedo. On, energy conservation predicts 1 (within 0.5 %). Off, the metal
+// reflects Schlick's F = 1 and the dielectric F(μo) (the specular layer's single-scattering albedo
+// for α → 0) plus the specification's diffuse term (its quadrature). A black dielectric reflects
+// exactly its delta lobe, F(μo) off and the tables' Es(μo) on.
+TEST_F(BsdfTest, WhiteFurnaceOfSmoothMaterials) {
+  const float thetas[] = {0.0f, 30.0f, 60.0f, 75.0f, 85.0f};
+  std::vector<Material> mats;
+  std::vector<clpt_float4> views, queries;
+  struct Key {
+    float base, metallic, roughness, theta;
+    uint32_t flags;
+  };
+  std::vector<Key> keys;
+  for (float base : {1.0f, 0.0f})
+    for (float metallic : {1.0f, 0.0f})
+      for (float r : {0.0f, 0.02f})
+        for (float th : thetas)
+          for (uint32_t flags : {kOn, 0u}) {
+            if (base == 0.0f && metallic == 1.0f) continue;
+            mats.push_back(material(base, metallic, r));
+            clpt_float4 v = direction(th);
+            v.w = float(flags);
+            views.push_back(v);
+            queries.push_back(clpt_float4{float(std::cos(th * kPi / 180.0)), 0.0f, 0.0f, 0.0f});
+            keys.push_back({base, metallic, r, th, flags});
+          }
+  const std::vector<Albedo> a = furnace(mats, views, 512, 256, 41u);
+  const std::vector<clpt_float4> t = tables(queries);
+  double worst_on = 0.0, worst_off = 0.0;
+  for (size_t k = 0; k < keys.size(); ++k) {
+    const Key& key = keys[k];
+    const double mu = std::cos(key.theta * kPi / 180.0);
+    std::ostringstream what;
+    what << (key.metallic > 0.5f ? "metal" : "dielectric") << " base " << key.base << ", roughness "
+         << key.roughness << ", θo " << key.theta << "°, compensation " << (key.flags ? "on" : "off")
+         << ": albedo " << a[k].mean << " ± " << a[k].stderr_mc;
+    EXPECT_NEAR(a[k].mean_blue, a[k].mean, 1e-6 + 1e-6 * a[k].mean) << what.str();
+    double expected;
+    if (key.base == 0.0f) {
+      expected = key.flags ? t[k].y : schlick(0.04, mu);
+    } else if (key.flags) {
+      expected = 1.0;
+    } else {
+      expected = key.metallic > 0.5f ? 1.0 : schlick(0.04, mu) + diffuse_off_albedo(key.theta);
+    }
+    const double tol = key.flags && key.base > 0.0f ? 5e-3 : 5.0 * a[k].stderr_mc + 2e-3;
+    EXPECT_NEAR(a[k].mean, expected, tol) << what.str() << ", expected " << expected;
+    (key.flags ? worst_on : worst_off) =
+        std::max(key.flags ? worst_on : worst_off, std::fabs(a[k].mean - expected));
+  }
+  std::printf("smooth furnace: worst |albedo - expected| on %.2e, off %.2e\n", worst_on, worst_off);
+}
+
+// The continuous part of a smooth dielectric is the cosine lobe with probability 1 − p_spec: the
+// non-delta samples against the pdf that eval reports (chi-square, as for the rough lobes).
+TEST_F(BsdfTest, ChiSquareOfTheSmoothContinuousPart) {
+  const Case cases[] = {{0.8f, 0.0f, 0.0f, 30.0f, kOn}, {0.5f, 0.0f, 0.0f, 75.0f, 0u},
+                        {0.6f, 0.5f, 0.02f, 45.0f, kOn}};
+  chi_square(cases, int(sizeof(cases) / sizeof(cases[0])), 8642u);
+}
+
 // ---- KHR_materials_ior and KHR_materials_specular: the BSDF built with CLPT_HAS_SPECULAR ----
 
 // The helpers above on the general dielectric code (program_), with the default build kept

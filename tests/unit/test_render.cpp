@@ -327,3 +327,119 @@ TEST(Render, NonFiniteSamplesAreDroppedAndCounted) {
   clpt_renderer_release(r);
   clpt_scene_release(s);
 }
+
+// ---- Effectively smooth materials (roughness 0): the specular layer is a delta lobe ----
+
+// A mirror (metallic 1, roughness 0, baseColor F0) filling the view under a uniform environment of
+// radiance L reflects exactly F0·L at normal incidence, Schlick's F(μ)·L at the pixel's view angle
+// μ (≤ 27° off-axis here; the tables' E1 at roughness 0 is 1 − 2e-5). A black dielectric mirror
+// reflects its layer's F, F0 = 0.04. Every sample is the mirror direction, so every pixel is the
+// value itself, not only the image mean, compensation on and off.
+TEST(Render, SmoothMirrorReflectsEnvironmentTimesF0) {
+  REQUIRE_DEVICE();
+  const float f0[3] = {0.8f, 0.5f, 0.2f};
+  const float radiance = 2.0f;
+  struct Run {
+    float metallic;
+    uint32_t flags;
+  };
+  for (const Run& run : {Run{1.0f, CLPT_RENDER_ENERGY_COMPENSATION}, Run{1.0f, 0u}, Run{0.0f, CLPT_RENDER_ENERGY_COMPENSATION},
+                         Run{0.0f, 0u}}) {
+    clpt_test::GltfBuilder b;
+    clpt_test::GltfMaterial m;
+    for (int c = 0; c < 3; ++c) m.base[c] = run.metallic > 0.5f ? f0[c] : 0.0f;
+    m.metallic = run.metallic;
+    m.roughness = 0.0f;
+    b.materials.push_back(m);
+    clpt_test::GltfMesh quad;
+    quad.positions = {-20, -20, 0, 20, -20, 0, 20, 20, 0, -20, 20, 0};
+    quad.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    quad.indices = {0, 1, 2, 0, 2, 3};
+    b.meshes.push_back(quad);
+    b.camera = true;
+    const std::string js = b.json();
+    clpt_scene s = nullptr;
+    ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "mirror", &s), CLPT_OK)
+        << clpt_context_last_error(fixture().ctx);
+    Film f = render(s, 32, 32, 8, 5, 0, 4, radiance, {}, run.flags);
+    clpt_scene_release(s);
+    ASSERT_FALSE(f.sums.empty());
+    const std::vector<float> mean = f.mean();
+    double worst = 0.0, sum[3] = {0, 0, 0};
+    const double tan_half = std::tan(0.5 * 0.7);  // the builder's yfov
+    for (size_t p = 0; p < mean.size() / 4; ++p)
+      for (int c = 0; c < 3; ++c) {
+        const double dx = tan_half * (2.0 * (p % f.width + 0.5) / f.width - 1.0);
+        const double dy = tan_half * (2.0 * (p / f.width + 0.5) / f.height - 1.0);
+        const double mu = 1.0 / std::sqrt(1.0 + dx * dx + dy * dy);
+        const double f0c = run.metallic > 0.5f ? f0[c] : 0.04;
+        const double expected = radiance * (f0c + (1.0 - f0c) * std::pow(1.0 - mu, 5.0));
+        worst = std::max(worst, std::fabs(mean[4 * p + c] - expected) / expected);
+        sum[c] += mean[4 * p + c];
+      }
+    const double n = double(mean.size() / 4);
+    std::printf("mirror %s, compensation %s: mean (%.6f, %.6f, %.6f), worst pixel rel. error %.2e\n",
+                run.metallic > 0.5f ? "metal" : "black dielectric", run.flags ? "on" : "off", sum[0] / n,
+                sum[1] / n, sum[2] / n, worst);
+    EXPECT_LT(worst, 3e-4) << "every pixel of the mirror is F(μ)·L";
+  }
+}
+
+// A mirror sphere (metallic 1, roughness 0) on a white Lambertian floor under a delta sun: the
+// paths floor → mirror → sun are no longer next-event estimated through a D ~ 3e5 spike (a
+// delta light seen in a delta lobe has no measure), so the image has no fireflies: every pixel
+// mean stays below the sun's irradiance E (what a white floor facing the sun reflects is E/π;
+// multiple bounces add less than E·(1 − 1/π)), and two seeds give the same image within noise.
+TEST(Render, SmoothMirrorUnderDeltaSunHasNoFireflies) {
+  REQUIRE_DEVICE();
+  clpt_test::GltfBuilder b;
+  clpt_test::GltfMaterial floor_m, mirror;
+  floor_m.base[0] = floor_m.base[1] = floor_m.base[2] = 1.0f;
+  floor_m.roughness = 1.0f;
+  mirror.base[0] = mirror.base[1] = mirror.base[2] = 0.95f;
+  mirror.metallic = 1.0f;
+  mirror.roughness = 0.0f;
+  b.materials.push_back(floor_m);
+  b.materials.push_back(mirror);
+  clpt_test::GltfMesh floor;
+  floor.positions = {-30, -1, -30, 30, -1, -30, 30, -1, 30, -30, -1, 30};
+  floor.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+  floor.indices = {0, 2, 1, 0, 3, 2};
+  b.meshes.push_back(floor);
+  b.meshes.push_back(clpt_test::uv_sphere(0, 0, 0, 1, 48, 96, 1));
+  b.camera = true;
+  b.cam_pos[1] = 0.5f;
+  b.cam_pos[2] = 4.0f;
+  b.sun = true;
+  b.sun_rot_x = -1.0f;  // travels down and away from the camera
+  const float irradiance = 3.0f;
+  b.sun_intensity = irradiance;
+  const std::string js = b.json();
+  clpt_scene s = nullptr;
+  ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "mirror_sun", &s), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  const uint32_t w = 48, h = 48, spp = 16;
+  Film a = render(s, w, h, spp, 1, 0, 8);
+  Film c = render(s, w, h, spp, 2, 0, 8);
+  clpt_scene_release(s);
+  ASSERT_FALSE(a.sums.empty());
+  ASSERT_FALSE(c.sums.empty());
+  const std::vector<float> ma = a.mean(), mc = c.mean();
+  double max_pixel = 0.0, sa = 0.0, sc = 0.0, d2 = 0.0;
+  for (size_t i = 0; i < ma.size(); ++i) {
+    if (i % 4 == 3) continue;
+    max_pixel = std::max(max_pixel, double(std::max(ma[i], mc[i])));
+    sa += ma[i];
+    sc += mc[i];
+    d2 += (double(ma[i]) - mc[i]) * (double(ma[i]) - mc[i]);
+  }
+  const double n = 3.0 * w * h;
+  const double level = 0.5 * (sa + sc) / n, rms = std::sqrt(d2 / n);
+  std::printf("mirror sphere under a delta sun (E %.1f): image mean %.4f / %.4f (seeds 1, 2), max pixel %.3f, "
+              "rms difference between seeds %.4f (%.1f %% of the mean)\n",
+              irradiance, sa / n, sc / n, max_pixel, rms, 100.0 * rms / level);
+  EXPECT_GT(level, 0.05 * irradiance) << "the sun lights the floor";
+  EXPECT_LT(max_pixel, irradiance) << "a firefly: a pixel brighter than the sun's irradiance";
+  EXPECT_NEAR(sa / n, sc / n, 0.02 * level) << "two seeds disagree on the image mean";
+  EXPECT_LT(rms, 0.25 * level) << "per-pixel noise between seeds at " << spp << " spp";
+}
