@@ -2,7 +2,6 @@
 // encoders work in memory and this file does the file IO, so every failure names the path and the
 // system's reason, and a failed write leaves no partial file behind.
 #include <stb_image_write.h>
-#include <tinyexr.h>
 
 #include <algorithm>
 #include <cctype>
@@ -18,6 +17,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "film/exr_util.h"
 #include "film/film.h"
 
 namespace clpt {
@@ -62,23 +62,6 @@ float get_f32(const unsigned char* p, bool little_endian) {
 }
 
 // ---- tinyexr helpers ----
-std::string take_exr_error(const char* err, int code) {
-  std::string msg = err ? err : "tinyexr error " + std::to_string(code);
-  if (err) FreeEXRErrorMessage(err);
-  while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back()))) msg.pop_back();
-  return msg;
-}
-
-// Frees the header on every path. (An EXRImage is freed only after a successful load: when
-// LoadEXRImageFromMemory fails it has already freed the image without clearing its pointers.)
-struct ExrHeaderOwner {
-  EXRHeader header;
-  ExrHeaderOwner() { InitEXRHeader(&header); }
-  ~ExrHeaderOwner() { FreeEXRHeader(&header); }
-  ExrHeaderOwner(const ExrHeaderOwner&) = delete;
-  ExrHeaderOwner& operator=(const ExrHeaderOwner&) = delete;
-};
-
 struct ExrImageOwner {
   EXRImage* image;
   ~ExrImageOwner() { FreeEXRImage(image); }
@@ -163,6 +146,30 @@ void write_file(const std::string& path, const void* data, size_t size) {
   }
 }
 
+std::string take_exr_error(const char* err, int code) {
+  std::string msg = err ? err : "tinyexr error " + std::to_string(code);
+  if (err) FreeEXRErrorMessage(err);
+  while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back()))) msg.pop_back();
+  return msg;
+}
+
+void save_exr_file(const std::string& path, const EXRImage& exr, const EXRHeader& header) {
+  unsigned char* memory = nullptr;
+  const char* err = nullptr;
+  const size_t size = SaveEXRImageToMemory(&exr, &header, &memory, &err);
+  if (size == 0 || memory == nullptr) {
+    std::free(memory);
+    fail(CLPT_ERROR_IO, path + ": EXR encoding failed: " + take_exr_error(err, 0));
+  }
+  try {
+    write_file(path, memory, size);
+  } catch (...) {
+    std::free(memory);
+    throw;
+  }
+  std::free(memory);
+}
+
 
 // ---- Writers ----
 
@@ -245,20 +252,7 @@ void save_exr(const std::string& path, const Image& image, const std::vector<Ima
   exr.width = static_cast<int>(image.width);
   exr.height = static_cast<int>(image.height);
 
-  unsigned char* memory = nullptr;
-  const char* err = nullptr;
-  const size_t size = SaveEXRImageToMemory(&exr, &header, &memory, &err);
-  if (size == 0 || memory == nullptr) {
-    std::free(memory);
-    fail(CLPT_ERROR_IO, path + ": EXR encoding failed: " + take_exr_error(err, 0));
-  }
-  try {
-    write_file(path, memory, size);
-  } catch (...) {
-    std::free(memory);
-    throw;
-  }
-  std::free(memory);
+  save_exr_file(path, exr, header);
 }
 
 void save_pfm(const std::string& path, const Image& image) {

@@ -2,8 +2,6 @@
 // image's identity in string attributes, and the checked merge of several.
 #include "film/partial.h"
 
-#include <tinyexr.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -15,25 +13,11 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "film/exr_util.h"
 #include "film/film.h"
 
 namespace clpt {
 namespace {
-
-std::string exr_error(const char* err, int code) {
-  std::string msg = err ? err : "tinyexr error " + std::to_string(code);
-  if (err) FreeEXRErrorMessage(err);
-  while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
-  return msg;
-}
-
-struct HeaderOwner {
-  EXRHeader header;
-  HeaderOwner() { InitEXRHeader(&header); }
-  ~HeaderOwner() { FreeEXRHeader(&header); }
-  HeaderOwner(const HeaderOwner&) = delete;
-  HeaderOwner& operator=(const HeaderOwner&) = delete;
-};
 
 uint32_t parse_u32(const std::string& text, const std::string& what) {
   uint32_t v = 0;
@@ -149,20 +133,7 @@ void save_partial(const std::string& path, const PartialFilm& film) {
   exr.images = ptrs.data();
   exr.width = static_cast<int>(film.width);
   exr.height = static_cast<int>(film.height);
-  unsigned char* memory = nullptr;
-  const char* err = nullptr;
-  const size_t size = SaveEXRImageToMemory(&exr, &header, &memory, &err);
-  if (size == 0 || !memory) {
-    std::free(memory);
-    fail(CLPT_ERROR_IO, path + ": EXR encoding failed: " + exr_error(err, 0));
-  }
-  try {
-    write_file(path, memory, size);
-  } catch (...) {
-    std::free(memory);
-    throw;
-  }
-  std::free(memory);
+  save_exr_file(path, exr, header);
 }
 
 // ---- Reading ----
@@ -174,11 +145,11 @@ PartialFilm load_partial(const std::string& path) {
     fail(CLPT_ERROR_PARSE, path + ": not an OpenEXR file (a partial render is one)");
   if (version.multipart || version.non_image || version.tiled)
     fail(CLPT_ERROR_PARSE, path + ": multi-part, deep or tiled EXR: not a clpt partial render");
-  HeaderOwner owner;
+  ExrHeaderOwner owner;
   EXRHeader& header = owner.header;
   const char* err = nullptr;
   int ret = ParseEXRHeaderFromMemory(&header, &version, bytes.data(), bytes.size(), &err);
-  if (ret != TINYEXR_SUCCESS) fail(CLPT_ERROR_PARSE, path + ": bad EXR header: " + exr_error(err, ret));
+  if (ret != TINYEXR_SUCCESS) fail(CLPT_ERROR_PARSE, path + ": bad EXR header: " + take_exr_error(err, ret));
 
   // ---- Attributes ----
   std::map<std::string, std::string> attrs;
@@ -225,7 +196,7 @@ PartialFilm load_partial(const std::string& path) {
   EXRImage exr;
   InitEXRImage(&exr);
   ret = LoadEXRImageFromMemory(&exr, &header, bytes.data(), bytes.size(), &err);
-  if (ret != TINYEXR_SUCCESS) fail(CLPT_ERROR_PARSE, path + ": " + exr_error(err, ret));
+  if (ret != TINYEXR_SUCCESS) fail(CLPT_ERROR_PARSE, path + ": " + take_exr_error(err, ret));
   struct ImageOwner {
     EXRImage* image;
     ~ImageOwner() { FreeEXRImage(image); }
