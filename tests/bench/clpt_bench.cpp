@@ -232,17 +232,59 @@ std::vector<float> render_linear(clpt_context ctx, clpt_scene s, int32_t dev, ui
   return img;
 }
 
-double rel_mse(const std::vector<float>& x, const std::vector<float>& ref) {
+// relMSE, the mean over RGB of (x − r)² / (r² + 0.01), over the pixels of two RGBA images that
+// keep(pixel) accepts.
+template <typename Keep>
+double rel_mse_where(const float* x, const float* ref, size_t pixels, Keep keep) {
   double e = 0.0;
   size_t n = 0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    if (i % 4 == 3) continue;
-    const double d = double(x[i]) - ref[i];
-    e += d * d / (double(ref[i]) * ref[i] + 1e-2);
-    ++n;
+  for (size_t i = 0; i < pixels; ++i) {
+    if (!keep(i)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(x[4 * i + c]) - ref[4 * i + c];
+      e += d * d / (double(ref[4 * i + c]) * ref[4 * i + c] + 1e-2);
+    }
+    n += 3;
   }
   return e / double(n);
 }
+
+double rel_mse(const std::vector<float>& x, const std::vector<float>& ref) {
+  return rel_mse_where(x.data(), ref.data(), x.size() / 4, [](size_t) { return true; });
+}
+
+// Per-pixel luminance of an RGBA reference, and the luminance above which its brightest 0.1 % lie
+// (sub-pixel sun glints, left out of the comparison: ../shared/references/README.md); INFINITY
+// when nothing is left out.
+std::vector<float> luminance(const float* rgba, size_t pixels) {
+  std::vector<float> lum(pixels);
+  for (size_t i = 0; i < pixels; ++i) lum[i] = 0.2126f * rgba[4 * i] + 0.7152f * rgba[4 * i + 1] + 0.0722f * rgba[4 * i + 2];
+  return lum;
+}
+float brightest_cut(std::vector<float> lum, bool leave_out) {
+  if (!leave_out) return INFINITY;
+  std::sort(lum.begin(), lum.end());
+  return lum[size_t(0.999 * double(lum.size() - 1))];
+}
+
+// The render times at which a progressive render's error first reaches 1e-2 and 1e-3, log–log
+// interpolated between the checkpoints around each target; -1 until reached.
+struct TimeToError {
+  double t_at[2] = {-1.0, -1.0};
+  double prev_e = 0.0, prev_t = 0.0;
+  void add(double e, double secs, uint32_t spp) {
+    const double targets[2] = {1e-2, 1e-3};
+    for (int j = 0; j < 2; ++j)
+      if (t_at[j] < 0.0 && e <= targets[j] && spp > 1) {
+        const double f = prev_e > e ? std::log(prev_e / targets[j]) / std::log(prev_e / e) : 1.0;
+        const double lt = std::log(std::max(prev_t, 1e-9));
+        t_at[j] = std::exp(lt + f * (std::log(secs) - lt));
+      }
+    prev_e = e;
+    prev_t = secs;
+  }
+  bool done() const { return t_at[1] >= 0.0; }
+};
 
 
 // ---- Path tracing (issue #3): samples/s at 1920×1080, max depth 8, and time to a target error ----
@@ -324,12 +366,8 @@ void pt_section(clpt_context ctx, uint32_t dev, const std::string& shared, doubl
       clpt_renderer_release(r);
     }
     const size_t pixels = size_t(w) * h;
-    std::vector<float> lum(pixels);
-    for (size_t i = 0; i < pixels; ++i)
-      lum[i] = 0.2126f * ref[4 * i] + 0.7152f * ref[4 * i + 1] + 0.0722f * ref[4 * i + 2];
-    std::vector<float> sorted = lum;
-    std::sort(sorted.begin(), sorted.end());
-    const float cut = sc.path.empty() ? INFINITY : sorted[size_t(0.999 * double(pixels - 1))];
+    const std::vector<float> lum = luminance(ref.data(), pixels);
+    const float cut = brightest_cut(lum, !sc.path.empty());
     for (int k = 0; k < 2; ++k) {
       const uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION | (k ? CLPT_RENDER_INDEPENDENT_SAMPLER : 0u);
       clpt_renderer r = pt_renderer(ctx, s, dev, sc, w, h, 8, 0, flags);
@@ -338,41 +376,22 @@ void pt_section(clpt_context ctx, uint32_t dev, const std::string& shared, doubl
       std::vector<float> img(pixels * 4);
       double secs = 0.0, ref_noise = -1.0;
       uint32_t total = 0;
-      double t_at[2] = {-1.0, -1.0};
-      double prev_e = 0.0, prev_t = 0.0;
+      TimeToError tte;
       for (uint32_t target = 1; target <= ref_spp / 4; target *= 2) {
         auto t0 = Clock::now();
         clpt_renderer_render(r, target - total);
         secs += since(t0);
         total = target;
         clpt_renderer_read_linear(r, img.data(), img.size());
-        double e = 0.0;
-        size_t n = 0;
-        for (size_t i = 0; i < pixels; ++i) {
-          if (lum[i] > cut) continue;
-          for (int c = 0; c < 3; ++c) {
-            const double d = double(img[4 * i + c]) - ref[4 * i + c];
-            e += d * d / (double(ref[4 * i + c]) * ref[4 * i + c] + 1e-2);
-          }
-          n += 3;
-        }
-        e /= double(n);
+        const double e = rel_mse_where(img.data(), ref.data(), pixels, [&](size_t i) { return lum[i] <= cut; });
         // Error ≈ σ²/n + σ²/ref_spp: at 4 spp the reference's share is 4/ref_spp of the total.
         if (ref_noise < 0.0 && total >= 4) ref_noise = e * double(total) / double(ref_spp);
         const double corrected = e - std::max(0.0, ref_noise);
         std::printf("| %s | %s | %u | %.3f | %.3e |\n", sc.name, k ? "independent" : "Sobol", total, secs, corrected);
-        const double targets[2] = {1e-2, 1e-3};
-        for (int j = 0; j < 2; ++j) {
-          if (t_at[j] < 0.0 && corrected <= targets[j] && total > 1) {
-            // Log-log interpolation between the two checkpoints around the target.
-            const double f = prev_e > corrected ? std::log(prev_e / targets[j]) / std::log(prev_e / corrected) : 1.0;
-            t_at[j] = std::exp(std::log(std::max(prev_t, 1e-9)) + f * (std::log(secs) - std::log(std::max(prev_t, 1e-9))));
-          }
-        }
-        prev_e = corrected;
-        prev_t = secs;
-        if (t_at[1] >= 0.0) break;
+        tte.add(corrected, secs, total);
+        if (tte.done()) break;
       }
+      const double* t_at = tte.t_at;
       char line[256];
       std::snprintf(line, sizeof(line), "| %s | %s | %s | %s |", sc.name, k ? "independent" : "Sobol",
                     t_at[0] >= 0 ? (std::to_string(t_at[0]).substr(0, 6) + " s").c_str() : "not reached",
@@ -421,12 +440,8 @@ void options_section(clpt_context ctx, uint32_t dev, const std::string& shared, 
     }
     const clpt::Image ref = clpt::load_exr(c.ref);
     const size_t pixels = size_t(ref.width) * ref.height;
-    std::vector<float> lum(pixels);
-    for (size_t i = 0; i < pixels; ++i)
-      lum[i] = 0.2126f * ref.rgba[4 * i] + 0.7152f * ref.rgba[4 * i + 1] + 0.0722f * ref.rgba[4 * i + 2];
-    std::vector<float> sorted = lum;
-    std::sort(sorted.begin(), sorted.end());
-    const float cut = c.scene.empty() ? INFINITY : sorted[size_t(0.999 * double(pixels - 1))];
+    const std::vector<float> lum = luminance(ref.rgba.data(), pixels);
+    const float cut = brightest_cut(lum, !c.scene.empty());
     clpt_scene s = load(ctx, c.scene);
     std::printf("\n%s\n\n| option | spp | render s | relMSE |\n|---|---:|---:|---:|\n", c.name);
     for (const Option& op : options) {
@@ -442,37 +457,22 @@ void options_section(clpt_context ctx, uint32_t dev, const std::string& shared, 
       clpt_renderer_render(r, 1);  // warm-up
       clpt_renderer_reset(r);
       std::vector<float> img(pixels * 4);
-      double secs = 0.0, prev_e = 0.0, prev_t = 0.0, t_at[2] = {-1.0, -1.0}, last_e = 0.0;
+      double secs = 0.0, last_e = 0.0;
       uint32_t total = 0;
+      TimeToError tte;
       for (uint32_t target = 1; target <= 4096 && secs < max_seconds; target *= 2) {
         auto t0 = Clock::now();
         clpt_renderer_render(r, target - total);
         secs += since(t0);
         total = target;
         clpt_renderer_read_linear(r, img.data(), img.size());
-        double e = 0.0;
-        size_t n = 0;
-        for (size_t i = 0; i < pixels; ++i) {
-          if (lum[i] > cut) continue;
-          for (int k = 0; k < 3; ++k) {
-            const double d = double(img[4 * i + k]) - ref.rgba[4 * i + k];
-            e += d * d / (double(ref.rgba[4 * i + k]) * ref.rgba[4 * i + k] + 1e-2);
-          }
-          n += 3;
-        }
-        e /= double(n);
+        const double e = rel_mse_where(img.data(), ref.rgba.data(), pixels, [&](size_t i) { return lum[i] <= cut; });
         last_e = e;
         std::printf("| %s | %u | %.2f | %.3e |\n", op.name, total, secs, e);
-        const double targets[2] = {1e-2, 1e-3};
-        for (int j = 0; j < 2; ++j)
-          if (t_at[j] < 0.0 && e <= targets[j] && total > 1) {
-            const double f = prev_e > e ? std::log(prev_e / targets[j]) / std::log(prev_e / e) : 1.0;
-            t_at[j] = std::exp(std::log(prev_t) + f * (std::log(secs) - std::log(prev_t)));
-          }
-        prev_e = e;
-        prev_t = secs;
-        if (t_at[1] >= 0.0) break;
+        tte.add(e, secs, total);
+        if (tte.done()) break;
       }
+      const double* t_at = tte.t_at;
       char line[320];
       auto fmt_t = [&](double t) {
         char b[64];
@@ -696,17 +696,7 @@ int main(int argc, char** argv) {
           secs[independent] += since(t0);
           total = target;
           clpt_renderer_read_linear(r, img.data(), img.size());
-          double e = 0.0;
-          size_t terms = 0;
-          for (size_t i = 0; i < n; ++i) {
-            if (!mask[i]) continue;
-            for (int ch = 0; ch < 3; ++ch) {
-              const double d = double(img[4 * i + ch]) - ref.rgba[4 * i + ch];
-              e += d * d / (double(ref.rgba[4 * i + ch]) * ref.rgba[4 * i + ch] + 1e-2);
-              ++terms;
-            }
-          }
-          err[independent][row] = e / double(terms);
+          err[independent][row] = rel_mse_where(img.data(), ref.rgba.data(), n, [&](size_t i) { return mask[i] != 0; });
         }
         clpt_renderer_release(r);
       }

@@ -183,12 +183,13 @@ class BsdfTest : public ::testing::Test {
     return out;
   }
 
-  // The kernel's table lookups (E1, Es, EsAvg) at (cos θ, roughness) pairs.
-  static std::vector<clpt_float4> tables(const std::vector<clpt_float4>& queries) {
-    cl_kernel k = kernel("ms_table_test");
+  // The kernel's table lookups (E1, Es, EsAvg) at (cos θ, roughness) pairs; `name` another
+  // lookup kernel of the same signature (one float4 query in, one float4 out).
+  static std::vector<clpt_float4> tables(const std::vector<clpt_float4>& queries, const char* name = "ms_table_test") {
+    cl_kernel k = kernel(name);
     clpt::DeviceBuffer qb = input(queries, "queries");
     clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, queries.size() * 16, nullptr, "lookups");
-    clpt::set_kernel_args(k, "ms_table_test", qb.get(), ob.get());
+    clpt::set_kernel_args(k, name, qb.get(), ob.get());
     run(k, queries.size());
     std::vector<clpt_float4> out = output<clpt_float4>(ob, queries.size());
     clReleaseKernel(k);
@@ -820,14 +821,7 @@ class SpecularBsdfTest : public BsdfTest {
   }
   // (Es(F0, μ), EsAvg(F0), E1(μ)) as the general BSDF forms them, at (cos θ, roughness, F0).
   static std::vector<clpt_float4> espec_f0(const std::vector<clpt_float4>& queries) {
-    cl_kernel k = kernel("ms_espec_f0_test");
-    clpt::DeviceBuffer qb = input(queries, "queries");
-    clpt::DeviceBuffer ob(queue_->context(), CL_MEM_WRITE_ONLY, queries.size() * 16, nullptr, "lookups");
-    clpt::set_kernel_args(k, "ms_espec_f0_test", qb.get(), ob.get());
-    run(k, queries.size());
-    std::vector<clpt_float4> out = output<clpt_float4>(ob, queries.size());
-    clReleaseKernel(k);
-    return out;
+    return tables(queries, "ms_espec_f0_test");
   }
   static cl_program default_program_;
 };

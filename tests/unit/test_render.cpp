@@ -279,6 +279,23 @@ TEST(Api, RendererRejectsBadSettings) {
   clpt_scene_release(s);
 }
 
+// A quad of half-size `h` in the z = 0 plane facing +Z (the builder's camera looks at it).
+clpt_test::GltfMesh z_quad(float h) {
+  clpt_test::GltfMesh quad;
+  quad.positions = {-h, -h, 0, h, -h, 0, h, h, 0, -h, h, 0};
+  quad.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+  quad.indices = {0, 1, 2, 0, 2, 3};
+  return quad;
+}
+
+// A generated glTF document loaded from memory; nullptr (and a test failure) when it does not load.
+clpt_scene load_json(const std::string& js, const char* name) {
+  clpt_scene s = nullptr;
+  EXPECT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, name, &s), CLPT_OK)
+      << clpt_context_last_error(fixture().ctx);
+  return s;
+}
+
 }  // namespace
 
 // The non-finite guard counts what it drops: an emitter of radiance 3e38 under a background of
@@ -293,16 +310,10 @@ TEST(Render, NonFiniteSamplesAreDroppedAndCounted) {
   m.emissive[0] = m.emissive[1] = m.emissive[2] = 1.0f;
   m.emissive_strength = 3e38f;
   b.materials.push_back(m);
-  clpt_test::GltfMesh quad;
-  quad.positions = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
-  quad.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
-  quad.indices = {0, 1, 2, 0, 2, 3};
-  b.meshes.push_back(quad);
+  b.meshes.push_back(z_quad(1.0f));
   b.camera = true;
-  const std::string js = b.json();
-  clpt_scene s = nullptr;
-  ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "overflow", &s), CLPT_OK)
-      << clpt_context_last_error(fixture().ctx);
+  clpt_scene s = load_json(b.json(), "overflow");
+  ASSERT_NE(s, nullptr);
   clpt_renderer_settings rs;
   clpt_renderer_settings_default(&rs);
   rs.width = rs.height = 16;
@@ -351,16 +362,10 @@ TEST(Render, SmoothMirrorReflectsEnvironmentTimesF0) {
     m.metallic = run.metallic;
     m.roughness = 0.0f;
     b.materials.push_back(m);
-    clpt_test::GltfMesh quad;
-    quad.positions = {-20, -20, 0, 20, -20, 0, 20, 20, 0, -20, 20, 0};
-    quad.normals = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
-    quad.indices = {0, 1, 2, 0, 2, 3};
-    b.meshes.push_back(quad);
+    b.meshes.push_back(z_quad(20.0f));
     b.camera = true;
-    const std::string js = b.json();
-    clpt_scene s = nullptr;
-    ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "mirror", &s), CLPT_OK)
-        << clpt_context_last_error(fixture().ctx);
+    clpt_scene s = load_json(b.json(), "mirror");
+    ASSERT_NE(s, nullptr);
     Film f = render(s, 32, 32, 8, 5, 0, 4, radiance, {}, run.flags);
     clpt_scene_release(s);
     ASSERT_FALSE(f.sums.empty());
@@ -414,10 +419,8 @@ TEST(Render, SmoothMirrorUnderDeltaSunHasNoFireflies) {
   b.sun_rot_x = -1.0f;  // travels down and away from the camera
   const float irradiance = 3.0f;
   b.sun_intensity = irradiance;
-  const std::string js = b.json();
-  clpt_scene s = nullptr;
-  ASSERT_EQ(clpt_scene_load_memory(fixture().ctx, js.data(), js.size(), nullptr, "mirror_sun", &s), CLPT_OK)
-      << clpt_context_last_error(fixture().ctx);
+  clpt_scene s = load_json(b.json(), "mirror_sun");
+  ASSERT_NE(s, nullptr);
   const uint32_t w = 48, h = 48, spp = 16;
   Film a = render(s, w, h, spp, 1, 0, 8);
   Film c = render(s, w, h, spp, 2, 0, 8);
