@@ -31,7 +31,7 @@
 #define CLPT_AOV_FILTER
 #endif
 
-__kernel void aov(__constant const RenderParams* params, __global const BvhNode* nodes,
+__kernel void aov(__constant const RenderParams* params, __global const ClptNode* nodes,
                   __global const TriangleGeom* tris, __global const TriangleShade* shade,
                   __global const uint* normals, __global const uint* tangents,
                   __global const float2* uv0, __global const float2* uv1,

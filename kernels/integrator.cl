@@ -87,7 +87,7 @@ float3 escaped_radiance(__constant const RenderParams* params, const Lights* lig
 }
 
 /* ---- One path ---- */
-float4 trace_path(__constant const RenderParams* params, __global const BvhNode* nodes,
+float4 trace_path(__constant const RenderParams* params, __global const ClptNode* nodes,
                   const SceneBuffers* scene, const Lights* lights, uint px, uint py,
                   uint sample_index) {
   __global const EmissiveTriangle* emitters = lights->emitters;
@@ -389,7 +389,7 @@ float4 trace_path(__constant const RenderParams* params, __global const BvhNode*
 }
 
 /* ---- Kernel: a tile of rows, every pixel `sample_count` samples ---- */
-__kernel void render(__constant const RenderParams* params, __global const BvhNode* nodes,
+__kernel void render(__constant const RenderParams* params, __global const ClptNode* nodes,
                      __global const TriangleGeom* tris, __global const TriangleShade* shade,
                      __global const uint* normals, __global const uint* tangents,
                      __global const float2* uv0, __global const float2* uv1,

@@ -53,6 +53,17 @@
  *                          the node. Not with CLPT_TRAV_STACK_LOCAL.
  *   CLPT_TRAV_ORDER_DIR    near child by the ray direction (the child whose box centre lies further
  *                          back along d first) instead of by entry distance. */
+/* The BVH layout: binary (BvhNode, the default) or the compressed 8-wide one (WideBvhNode,
+ * -DCLPT_BVH_WIDE; host/bvh/wide_bvh.h). Kernels take `__global const ClptNode*`. */
+#ifdef CLPT_BVH_WIDE
+typedef WideBvhNode ClptNode;
+#if defined(CLPT_TRAV_STACK_LOCAL) || defined(CLPT_TRAV_STACK_TNEAR) || defined(CLPT_TRAV_ORDER_DIR)
+#error "the traversal variants CLPT_TRAV_STACK_LOCAL/TNEAR/ORDER_DIR are for the binary BVH"
+#endif
+#else
+typedef BvhNode ClptNode;
+#endif
+
 #if defined(CLPT_TRAV_STACK_LOCAL) && defined(CLPT_TRAV_STACK_TNEAR)
 #error "CLPT_TRAV_STACK_LOCAL and CLPT_TRAV_STACK_TNEAR do not combine"
 #endif
@@ -277,7 +288,7 @@ float clpt_box_distance(float3 p, float3 lo, float3 hi) {
 
 /* False when a far ray misses the scene; otherwise *ray is the ray to traverse, and a hit at t on it
  * is at (*shift + t) · *scale on the caller's ray. */
-bool clpt_reorigin(__global const BvhNode* nodes, Ray* ray, float* shift, float* scale) {
+bool clpt_reorigin(__global const ClptNode* nodes, Ray* ray, float* shift, float* scale) {
 #pragma OPENCL FP_CONTRACT OFF
   *shift = 0.0f;
   *scale = 1.0f;
@@ -290,12 +301,20 @@ bool clpt_reorigin(__global const BvhNode* nodes, Ray* ray, float* shift, float*
       *scale = 0x1p-64f;
     }
   }
+#ifdef CLPT_BVH_WIDE
+  /* Node 0 is the exact scene box (layout.h). */
+  __global const float4* n4 = (__global const float4*)nodes;
+  const float4 h0 = n4[0], h1 = n4[1];
+  const float3 lo = h0.xyz, hi = h1.xyz;
+  if (!(lo.x <= hi.x)) return true;
+#else
   __global const float4* n4 = (__global const float4*)nodes;
   const float4 lo0 = n4[0], hi0 = n4[1], lo1 = n4[2], hi1 = n4[3];
   const bool v0 = as_uint(lo0.w) != CLPT_INVALID_INDEX, v1 = as_uint(lo1.w) != CLPT_INVALID_INDEX;
   if (!v0 && !v1) return true;
   const float3 lo = v0 && v1 ? fmin(lo0.xyz, lo1.xyz) : (v0 ? lo0.xyz : lo1.xyz);
   const float3 hi = v0 && v1 ? fmax(hi0.xyz, hi1.xyz) : (v0 ? hi0.xyz : hi1.xyz);
+#endif
   const float3 ext = hi - lo;
   const float extent = fmax(ext.x, fmax(ext.y, ext.z));
   if (!(clpt_box_distance(ray->origin, lo, hi) > CLPT_FAR_RATIO * extent)) return true;
@@ -340,6 +359,7 @@ bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, u
   return false;
 }
 
+#ifndef CLPT_BVH_WIDE
 /* Nearest child first, with an explicit stack of child slots (node·2 + child). Leaf children are
  * intersected when their parent is visited; a far child is pushed only when the near one is an inner
  * node (see the stack bound above). Popped slots are re-tested against the shortened ray. Nodes are
@@ -433,8 +453,81 @@ bool clpt_traverse_from(__global const BvhNode* nodes, __global const TriangleGe
     node = next;
   }
 }
+#endif /* !CLPT_BVH_WIDE */
 
-bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+#ifdef CLPT_BVH_WIDE
+/* ---- The compressed 8-wide BVH (Ylitie, Karras & Laine 2017; layout.h's WideBvhNode) ----
+ * A node visit decodes and tests its 8 child boxes (p + q·2^e: the product is exact, the sum rounds
+ * once, as on the host; then the binary traversal's clpt_box, so the culling is as conservative),
+ * collects the inner children it hits as bits at slot ^ octant and the leaf triangles it hits as bits
+ * at their offsets, tests those triangles at once, and descends into the inner child of the highest
+ * bit, pushing the rest of that group as (child base, bits | imask << 8). Each descent pushes at most
+ * one group, so the stack holds at most the wide BVH's depth entries (host/bvh/wide_bvh.h). */
+uint clpt_byte(uint lo, uint hi, uint i) { return ((i < 4u ? lo : hi) >> (8u * (i & 3u))) & 0xffu; }
+
+bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                        Hit* hit, bool any CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
+#pragma OPENCL FP_CONTRACT OFF
+  const RayPre r = clpt_ray_setup(ray);
+  const uint oct = (ray->direction.x < 0.0f ? 4u : 0u) | (ray->direction.y < 0.0f ? 2u : 0u) |
+                   (ray->direction.z < 0.0f ? 1u : 0u);
+  uint2 stack[CLPT_BVH_STACK_SIZE];
+  uint sp = 0u;
+  bool found = false;
+  /* The current group: the root as the only (inner, slot 0) child of a pseudo-node. */
+  uint g_base = 1u, g_hits = 1u << oct, g_imask = 1u;
+  for (;;) {
+    uint tri_base = 0u, tri_hits = 0u;
+    if (g_hits != 0u) {
+      const uint k = 31u - clz(g_hits);
+      g_hits &= ~(1u << k);
+      const uint slot = k ^ oct;
+      const uint node = g_base + popcount(g_imask & ((1u << slot) - 1u));
+      /* Never overflows for a stack of ≥ depth entries; if it did, dropping the group (missed
+       * subtrees) is better than writing past the array. */
+      if (g_hits != 0u && sp < (uint)CLPT_BVH_STACK_SIZE) stack[sp++] = (uint2)(g_base, g_hits | g_imask << 8);
+      __global const uint4* n4 = (__global const uint4*)(nodes + node);
+      const uint4 w0 = n4[0], w1 = n4[1], w2 = n4[2], w3 = n4[3], w4 = n4[4];
+      const float3 p = (float3)(as_float(w0.x), as_float(w0.y), as_float(w0.z));
+      const float3 scale = (float3)(as_float((w0.w & 0xffu) << 23), as_float(((w0.w >> 8) & 0xffu) << 23),
+                                    as_float(((w0.w >> 16) & 0xffu) << 23));
+      uint hits = 0u;
+#pragma unroll
+      for (uint i = 0u; i < 8u; ++i) {
+        const uint meta = clpt_byte(w1.z, w1.w, i);
+        if (meta == 0u) continue;
+        const float3 qlo = (float3)((float)clpt_byte(w2.x, w2.y, i), (float)clpt_byte(w2.z, w2.w, i),
+                                    (float)clpt_byte(w3.x, w3.y, i));
+        const float3 qhi = (float3)((float)clpt_byte(w3.z, w3.w, i), (float)clpt_byte(w4.x, w4.y, i),
+                                    (float)clpt_byte(w4.z, w4.w, i));
+        const float3 lo = p + qlo * scale, hi = p + qhi * scale;
+        float tn;
+        if (!clpt_box(&r, (float4)(lo, 0.0f), (float4)(hi, 0.0f), hit->t, &tn)) continue;
+        if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
+        else tri_hits |= (meta >> 5) << (meta & 0x1fu);
+      }
+      g_base = w1.x;
+      g_hits = hits;
+      g_imask = w0.w >> 24;
+      tri_base = w1.y;
+    } else {
+      if (sp == 0u) return found;
+      const uint2 e = stack[--sp];
+      g_base = e.x;
+      g_hits = e.y & 0xffu;
+      g_imask = e.y >> 8;
+      continue;
+    }
+    while (tri_hits != 0u) {
+      const uint j = 31u - clz(tri_hits);
+      tri_hits &= ~(1u << j);
+      if (clpt_leaf(tris, &r, tri_base + j, 1u, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
+    }
+  }
+}
+#endif /* CLPT_BVH_WIDE */
+
+bool clpt_traverse(__global const ClptNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
                    Hit* hit, bool any CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
   hit->t = ray->tmax;
   hit->u = 0.0f;
@@ -450,12 +543,12 @@ bool clpt_traverse(__global const BvhNode* nodes, __global const TriangleGeom* t
   return found;
 }
 
-bool intersect_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+bool intersect_closest(__global const ClptNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
                        Hit* hit CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
   return clpt_traverse(nodes, tris, ray, hit, false CLPT_FILTER_ARG CLPT_STACK_ARG);
 }
 
-bool intersect_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+bool intersect_any(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                    const Ray* ray CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
   Hit hit;
   return clpt_traverse(nodes, tris, ray, &hit, true CLPT_FILTER_ARG CLPT_STACK_ARG);

@@ -41,6 +41,7 @@ struct SceneHasher {
 std::string scene_hash(const clpt::PackedScene& p) {
   SceneHasher s;
   s.vec(p.nodes);
+  s.vec(p.wide_nodes);
   s.vec(p.triangles);
   s.vec(p.shading);
   s.vec(p.normals);

@@ -6,6 +6,7 @@
 // into fma (an fma rounds once where the kernel rounds twice, and the edge functions below are only
 // watertight when a shared edge is computed with the same roundings from both triangles), and
 // correctly rounded division (the device program is built with -cl-fp32-correctly-rounded-divide-sqrt).
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "bvh/bvh.h"
+#include "bvh/wide_bvh.h"
 
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
@@ -349,7 +351,110 @@ bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostR
   return found;
 }
 
+// ---- The compressed 8-wide BVH (wide_bvh.h; the kernel's CLPT_BVH_WIDE traversal) ----
+// A node visit tests the 8 child boxes (decoded p + q·2^e, then box()), collects the inner children
+// it hits as bits at i ^ octant and the leaf triangles it hits as bits at their offsets, tests those
+// triangles, and descends into the inner child of highest bit; the rest of that group is pushed as
+// (child base, bits, imask). Each descent pushes at most one group, so the stack holds at most
+// bvh.depth entries.
+template <bool kAny>
+bool traverse_wide_from(const WideBvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray,
+                        HostHit* hit, TraversalStats* stats) {
+  const RayPre r = setup(ray);
+  const uint32_t oct = (ray.direction.x < 0.0f ? 4u : 0u) | (ray.direction.y < 0.0f ? 2u : 0u) |
+                       (ray.direction.z < 0.0f ? 1u : 0u);
+  struct Group {
+    uint32_t base, hits, imask;
+  };
+  std::vector<Group> stack;
+  stack.reserve(bvh.depth + 1);
+  bool found = false;
+  Group g{1u, 1u << oct, 1u};  // the root as the only child of a pseudo-node
+  for (;;) {
+    uint32_t tri_base = 0, tri_hits = 0;
+    if (g.hits != 0) {
+      const uint32_t k = 31u - uint32_t(__builtin_clz(g.hits));
+      g.hits &= ~(1u << k);
+      const uint32_t s = k ^ oct;
+      const uint32_t node = g.base + uint32_t(__builtin_popcount(g.imask & ((1u << s) - 1u)));
+      if (g.hits != 0) {
+        assert(stack.size() < std::max(bvh.depth, 1u) && "wide BVH stack overflow: bvh.depth is wrong");
+        stack.push_back(g);
+      }
+      assert(node < bvh.nodes.size());
+      const WideBvhNode& n = bvh.nodes[node];
+      if (stats) ++stats->nodes;
+      uint32_t hits = 0;
+      for (uint32_t i = 0; i < 8; ++i) {
+        Aabb b;
+        if (!wide_child_box(n, i, &b)) continue;
+        BvhChild c{};
+        c.min_x = b.min.x, c.min_y = b.min.y, c.min_z = b.min.z;
+        c.max_x = b.max.x, c.max_y = b.max.y, c.max_z = b.max.z;
+        float tn;
+        if (!box(r, c, hit->t, &tn)) continue;
+        const uint32_t meta = ((i < 4 ? n.meta_lo : n.meta_hi) >> (8 * (i & 3))) & 0xffu;
+        if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
+        else tri_hits |= (meta >> 5) << (meta & 0x1fu);
+      }
+      g = Group{n.child_base, hits, n.exps_imask >> 24};
+      tri_base = n.triangle_base;
+    } else {
+      if (stack.empty()) return found;
+      g = stack.back();
+      stack.pop_back();
+      continue;
+    }
+    while (tri_hits != 0) {
+      const uint32_t j = 31u - uint32_t(__builtin_clz(tri_hits));
+      tri_hits &= ~(1u << j);
+      const uint32_t i = tri_base + j;
+      assert(i < tris.size());
+      if (stats) ++stats->triangles;
+      if (triangle(r, tris[i], hit->t, hit)) {
+        hit->triangle = i;
+        found = true;
+        if (kAny) return true;
+      }
+    }
+  }
+}
+
+template <bool kAny>
+bool traverse_wide(const WideBvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
+                   TraversalStats* stats) {
+  hit->t = ray.tmax;
+  hit->u = hit->v = 0.0f;
+  hit->triangle = CLPT_INVALID_INDEX;
+  if (!ray_valid(ray) || bvh.nodes.size() < 2) return false;
+  HostRay local = ray;
+  float shift = 0.0f, scale = 1.0f;
+  const WideBvhNode& h = bvh.nodes[0];
+  float lo[3] = {h.px, h.py, h.pz}, hi[3];
+  std::memcpy(&hi[0], &h.child_base, 4);
+  std::memcpy(&hi[1], &h.triangle_base, 4);
+  std::memcpy(&hi[2], &h.meta_lo, 4);
+  if (lo[0] <= hi[0] && !reorigin(lo, hi, &local, &shift, &scale)) return false;
+  hit->t = local.tmax;
+  const bool found = traverse_wide_from<kAny>(bvh, tris, local, hit, stats);
+  if (shift != 0.0f || scale != 1.0f) hit->t = found ? (shift + hit->t) * scale : ray.tmax;
+  return found;
+}
+
 }  // namespace
+
+HostHit intersect_closest_wide(const WideBvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray,
+                               TraversalStats* stats) {
+  HostHit hit;
+  traverse_wide<false>(bvh, triangles, ray, &hit, stats);
+  return hit;
+}
+
+bool intersect_any_wide(const WideBvh& bvh, const std::vector<TriangleGeom>& triangles, const HostRay& ray,
+                        TraversalStats* stats) {
+  HostHit hit;
+  return traverse_wide<true>(bvh, triangles, ray, &hit, stats);
+}
 
 bool intersect_triangle(const HostRay& ray, const TriangleGeom& tri, HostHit* hit) {
   if (!ray_valid(ray)) return false;

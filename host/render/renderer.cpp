@@ -56,12 +56,14 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
 }
 
 std::string Renderer::build_options(const PackedScene& packed, bool werror) {
-  return build_options(packed.features, packed.bvh_depth, werror);
+  const bool wide = !packed.wide_nodes.empty();
+  return build_options(packed.features, wide ? packed.wide_depth : packed.bvh_depth, werror, wide);
 }
 
-std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror) {
-  // The traversal stack holds at most one entry per inner level below the root (bvh.h).
+std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide) {
+  // The traversal stack holds at most one entry per inner level below the root (bvh.h, wide_bvh.h).
   std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);
+  if (wide) opts += " -DCLPT_BVH_WIDE";
   std::string features = feature_defines(feature_bits);
   if (!features.empty()) opts += " " + features;
   if (werror) opts += " -Werror";
@@ -79,7 +81,8 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   queue_ = std::make_unique<DeviceQueue>(device);
   cl_context ctx = queue_->context();
   sources_ = &sources;
-  bvh_depth_ = packed.bvh_depth;
+  wide_bvh_ = !packed.wide_nodes.empty();
+  bvh_depth_ = wide_bvh_ ? packed.wide_depth : packed.bvh_depth;
 
   // ---- Program ----
   // CLPT_RENDER_SUN: sun code for a scene without a directional light (the sun starts dark).
@@ -87,7 +90,7 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
 
   // ---- Scene upload ----
   auto t0 = Clock::now();
-  nodes_ = upload(ctx, packed.nodes, "BVH nodes");
+  nodes_ = wide_bvh_ ? upload(ctx, packed.wide_nodes, "wide BVH nodes") : upload(ctx, packed.nodes, "BVH nodes");
   tris_ = upload(ctx, packed.triangles, "triangle positions");
   shade_ = upload(ctx, packed.shading, "triangle shading data");
   normals_ = upload(ctx, packed.normals, "vertex normals");
@@ -143,7 +146,7 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
 void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
   const std::string source = sources_->preprocess("integrator.cl");
-  const std::string options = build_options(features, bvh_depth_, config_.kernel_werror);
+  const std::string options = build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_);
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;

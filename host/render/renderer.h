@@ -90,7 +90,8 @@ class Renderer {
 
   // The options the render kernel is built with for this scene (features, stack size, …).
   static std::string build_options(const PackedScene& packed, bool werror);
-  static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror);
+  // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
+  static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror, bool wide = false);
 
  private:
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
@@ -107,7 +108,8 @@ class Renderer {
   DeviceBuffer punctual_, env_texels_, env_cdf_;  // lights (issue #5); env_* placeholders without a map
   const KernelSources* sources_ = nullptr;       // the context's, which outlives the renderer
   uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
-  uint32_t bvh_depth_ = 0;
+  uint32_t bvh_depth_ = 0;  // of the BVH the kernel traverses
+  bool wide_bvh_ = false;   // PackedScene::wide_nodes (CLPT_BVH_WIDE)
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;

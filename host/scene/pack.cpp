@@ -90,6 +90,8 @@ PackOptions default_pack_options() {
   PackOptions o;
   const char* v = std::getenv("CLPT_ALL_FEATURES");
   o.all_features = v && *v && std::strcmp(v, "0") != 0;
+  const char* b = std::getenv("CLPT_BVH");
+  o.wide_bvh = b && std::strcmp(b, "wide") == 0;
   return o;
 }
 
@@ -339,7 +341,15 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
     bounds[i].max = glm::max(a, glm::max(b, c));
   }
   auto t0 = std::chrono::steady_clock::now();
-  Bvh bvh = build_bvh(bounds, settings);
+  BvhBuildSettings bvh_settings = settings;
+  if (options.wide_bvh) bvh_settings.max_leaf_size_hard = std::min<uint32_t>(bvh_settings.max_leaf_size_hard, 24);
+  Bvh bvh = build_bvh(bounds, bvh_settings);
+  if (options.wide_bvh) {
+    // Re-orders the triangles (and bvh's leaves with them) so both BVHs index one set of arrays.
+    WideBvh wide = build_wide_bvh(&bvh, bounds);
+    out.wide_nodes = std::move(wide.nodes);
+    out.wide_depth = wide.depth;
+  }
   out.bvh_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.nodes = std::move(bvh.nodes);
   out.bvh_depth = bvh.depth;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bvh/bvh.h"
+#include "bvh/wide_bvh.h"
 #include "scene/scene.h"
 #include "shared/layout.h"
 
@@ -13,6 +14,10 @@ namespace clpt {
 
 struct PackedScene {
   std::vector<BvhNode> nodes;
+  // The compressed 8-wide BVH over the same triangles, when PackOptions::wide_bvh: the renderer then
+  // traverses it instead of `nodes` (-DCLPT_BVH_WIDE) with a stack of wide_depth + 1 entries.
+  std::vector<WideBvhNode> wide_nodes;
+  uint32_t wide_depth = 0;
   std::vector<TriangleGeom> triangles;      // leaf order
   std::vector<TriangleShade> shading;       // leaf order
   // Per-vertex arrays (layout.h describes the encodings); each empty when the scene lacks it.
@@ -40,6 +45,9 @@ struct PackOptions {
   bool all_features = false;
   // Mip levels stored per image (1 = level 0 only). The kernel chooses among them by ray cones.
   uint32_t max_mip_levels = 32;
+  // Also build the compressed 8-wide BVH (host/bvh/wide_bvh.h) and render with it. The environment
+  // variable CLPT_BVH=wide turns it on for scenes loaded through the C API (CLPT_BVH=binary off).
+  bool wide_bvh = false;
 };
 
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).

@@ -118,6 +118,38 @@ typedef struct BvhNode {
 } BvhNode;           /* total: 64 bytes */
 CLPT_CHECK_SIZE(BvhNode, 64);
 
+/* A compressed 8-wide BVH (Ylitie, Karras & Laine 2017, "Efficient incoherent ray traversal on GPUs
+ * through compressed wide BVHs"), built from the binary one (host/bvh/wide_bvh.cpp) and traversed by
+ * kernels/intersect.cl when the program is built with -DCLPT_BVH_WIDE. 80 bytes hold 8 child boxes,
+ * each quantized to 8 bits per plane on a per-node grid: child i spans, on axis a,
+ *   [p_a + qlo_a[i]·2^(e_a − 127), p_a + qhi_a[i]·2^(e_a − 127)]
+ * (the product is exact, the sum rounds once; the build makes that float box contain the child's
+ * real box). meta[i] (byte i of meta_lo / meta_hi) says what child i is:
+ *   0                      empty slot;
+ *   0b001_00000 | (24 + i) an inner node: node child_base + popcount(imask & ((1 << i) − 1));
+ *   0bccc_ooooo, ooooo<24   a leaf of 1–3 triangles, ccc their count in unary (001, 011, 111), at
+ *                           triangle_base + ooooo … (the node's leaf triangles are contiguous).
+ * imask bit i = 1 when child i is an inner node. Slots are ordered by direction octant: a ray whose
+ * direction has the sign mask m (bit 2: x < 0, bit 1: y < 0, bit 0: z < 0) visits the inner children
+ * it hits in decreasing order of i ^ m, and the build puts in slot i the child nearest to the origin
+ * side for directions with signs (bit 2 of i ? + : −, bit 1 ? + : −, bit 0 ? + : −).
+ * Node 0 is no node but the scene box, exact (the far-origin step needs the binary root's box bit for
+ * bit): min in px, py, pz, the max's float bits in child_base, triangle_base, meta_lo (min > max for
+ * an empty scene). Node 1 is the root. */
+typedef struct WideBvhNode {
+  clpt_float px, py, pz;   /* 12 bytes: grid origin */
+  clpt_uint exps_imask;    /* 4 bytes: e_x | e_y << 8 | e_z << 16 | imask << 24 */
+  clpt_uint child_base;    /* 4 bytes: first child node (inner children are consecutive) */
+  clpt_uint triangle_base; /* 4 bytes: first triangle of the node's leaves */
+  clpt_uint meta_lo, meta_hi; /* 8 bytes: meta[0..3], meta[4..7] */
+  clpt_uint qlo_x[2], qlo_y[2], qlo_z[2]; /* 24 bytes: 8 quantized minima per axis */
+  clpt_uint qhi_x[2], qhi_y[2], qhi_z[2]; /* 24 bytes: 8 quantized maxima per axis */
+} WideBvhNode;                            /* total: 80 bytes */
+CLPT_CHECK_SIZE(WideBvhNode, 80);
+CLPT_CHECK_OFFSET(WideBvhNode, child_base, 16);
+CLPT_CHECK_OFFSET(WideBvhNode, qlo_x, 32);
+CLPT_CHECK_OFFSET(WideBvhNode, qhi_x, 56);
+
 /* Triangle positions for intersection, world space, in BVH leaf order. v0.w carries nothing; the
  * three points are kept as vertices (not edges) because the watertight test needs them. */
 typedef struct TriangleGeom {

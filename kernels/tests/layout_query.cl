@@ -16,6 +16,15 @@ __kernel void layout_query(__global uint* out) {
   BvhNode bn;
   out[i++] = sizeof(BvhNode);
   out[i++] = OFFSET(bn, child[1]);
+  WideBvhNode wn;
+  out[i++] = sizeof(WideBvhNode);
+  out[i++] = OFFSET(wn, exps_imask);
+  out[i++] = OFFSET(wn, child_base);
+  out[i++] = OFFSET(wn, meta_hi);
+  out[i++] = OFFSET(wn, qlo_x);
+  out[i++] = OFFSET(wn, qlo_z);
+  out[i++] = OFFSET(wn, qhi_x);
+  out[i++] = OFFSET(wn, qhi_z);
   TriangleGeom tg;
   out[i++] = sizeof(TriangleGeom);
   out[i++] = OFFSET(tg, v1);

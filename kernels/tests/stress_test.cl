@@ -42,7 +42,7 @@ HitRecord stress_hit_record(const Hit* h) {
 /* primary_hits[i]: closest hit of rays[i]. When it hits, secondary_rays[i] is the spawned ray
  * (origin.w = tmin, direction.w = tmax) and secondary_hits[i] its closest hit; otherwise both are
  * zero with triangle CLPT_INVALID_INDEX. */
-__kernel void spawn_trace(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+__kernel void spawn_trace(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                           __global const RayRecord* rays, __global const float4* spawn,
                           __global HitRecord* primary_hits, __global RayRecord* secondary_rays,
                           __global HitRecord* secondary_hits, uint count) {

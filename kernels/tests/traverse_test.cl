@@ -15,7 +15,7 @@ Ray clpt_ray_from_record(const RayRecord rec) {
 }
 
 /* hits[i]: the closest hit of rays[i]; t = tmax and triangle = CLPT_INVALID_INDEX when none. */
-__kernel void trace_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+__kernel void trace_closest(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                             __global const RayRecord* rays, __global HitRecord* hits, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
@@ -31,7 +31,7 @@ __kernel void trace_closest(__global const BvhNode* nodes, __global const Triang
 }
 
 /* occluded[i]: 1 when rays[i] hits anything in (tmin, tmax), else 0. */
-__kernel void trace_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+__kernel void trace_any(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                         __global const RayRecord* rays, __global uint* occluded, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;

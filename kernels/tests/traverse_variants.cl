@@ -39,7 +39,7 @@ Ray clpt_variant_ray(const RayRecord rec) {
   return ray;
 }
 
-void clpt_variant_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+void clpt_variant_closest(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                           __global const RayRecord* rays, __global HitRecord* hits, uint i CLPT_STACK_PARAM) {
   const Ray ray = clpt_variant_ray(rays[i]);
   Hit hit;
@@ -52,7 +52,7 @@ void clpt_variant_closest(__global const BvhNode* nodes, __global const Triangle
   hits[i] = out;
 }
 
-void clpt_variant_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+void clpt_variant_any(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                       __global const RayRecord* rays, __global uint* occluded, uint i CLPT_STACK_PARAM) {
   const Ray ray = clpt_variant_ray(rays[i]);
   occluded[i] = intersect_any(nodes, tris, &ray CLPT_STACK_ARG) ? 1u : 0u;
@@ -77,14 +77,14 @@ void clpt_variant_any(__global const BvhNode* nodes, __global const TriangleGeom
   }
 #endif
 
-__kernel CLPT_TRAV_WG_ATTR void trace_closest(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+__kernel CLPT_TRAV_WG_ATTR void trace_closest(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                                               __global const RayRecord* rays, __global HitRecord* hits, uint count,
                                               volatile __global uint* counter) {
   CLPT_TRAV_STACK_DECL
   CLPT_TRAV_LOOP(clpt_variant_closest(nodes, tris, rays, hits, i CLPT_STACK_ARG))
 }
 
-__kernel CLPT_TRAV_WG_ATTR void trace_any(__global const BvhNode* nodes, __global const TriangleGeom* tris,
+__kernel CLPT_TRAV_WG_ATTR void trace_any(__global const ClptNode* nodes, __global const TriangleGeom* tris,
                                           __global const RayRecord* rays, __global uint* occluded, uint count,
                                           volatile __global uint* counter) {
   CLPT_TRAV_STACK_DECL

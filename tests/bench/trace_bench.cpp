@@ -11,6 +11,7 @@
 // triangle) and any-hit answers as `base` for every ray (exact ties in t may legitimately go to
 // another triangle when the visit order changes; they are counted too). `--define X=Y` (repeatable,
 // with `--wg N` for the work-group size) adds a variant named `custom` with those options.
+// `wide*` variants traverse the compressed 8-wide BVH (host/bvh/wide_bvh.h) over the same triangles.
 // `--quick`: 1 launch per set instead of 5, at 960x540.
 //
 // Ray sets: primary (the scene camera, one ray per pixel centre), shadow (any-hit, from the primary
@@ -39,6 +40,7 @@ struct Variant {
   std::string defines;      // appended to the build options
   size_t local_size = 0;    // 0: the driver picks
   uint32_t groups_per_cu = 0;  // persistent threads: work-groups per compute unit (0: one work-item per ray)
+  bool wide = false;           // the compressed 8-wide BVH (-DCLPT_BVH_WIDE) instead of the binary one
 };
 
 std::vector<Variant> all_variants() {
@@ -57,6 +59,9 @@ std::vector<Variant> all_variants() {
       {"dirorder", " -DCLPT_TRAV_ORDER_DIR", 0, 0},
       {"persistent_lstack", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_LOCAL -DCLPT_TRAV_WG=64", 64, 16},
       {"persistent_tnear", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRAV_WG=64", 64, 16},
+      {"wide", "", 0, 0, true},
+      {"wide_wg64", "", 64, 0, true},
+      {"wide_persistent", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
   };
 }
 
@@ -234,11 +239,19 @@ int main(int argc, char** argv) {
     size_t total_mismatches = 0;
     for (const std::string& path : scenes) {
       clpt::Scene scene = clpt::load_gltf_file(path);
-      clpt::PackedScene packed = clpt::pack_scene(scene);
+      // Both BVHs over one (re-ordered) triangle array, so every variant traces the same triangles.
+      clpt::PackOptions po = clpt::default_pack_options();
+      po.wide_bvh = true;
+      clpt::PackedScene packed = clpt::pack_scene(scene, {}, po);
       std::string src = sources.preprocess("tests/traverse_variants.cl");
       const std::string base_options = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);
       clpt::DeviceBuffer nodes(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                                packed.nodes.size() * sizeof(BvhNode), packed.nodes.data(), "nodes");
+      clpt::DeviceBuffer wide_nodes(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                    packed.wide_nodes.size() * sizeof(WideBvhNode), packed.wide_nodes.data(),
+                                    "wide nodes");
+      const std::string wide_options =
+          "-cl-std=CL1.2 -DCLPT_BVH_WIDE -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.wide_depth + 1);
       clpt::DeviceBuffer tris(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                               packed.triangles.size() * sizeof(TriangleGeom), packed.triangles.data(), "triangles");
       std::string name = path.substr(path.find_last_of('/') + 1);
@@ -260,8 +273,10 @@ int main(int argc, char** argv) {
       for (size_t vi = 0; vi < variants.size(); ++vi) {
         const Variant& v = variants[vi];
         clpt::ProgramBuildInfo info;
-        cl_program program = clpt::build_program(q.context(), dev, src, base_options + v.defines, "", sources, &info);
-        Traced tp = trace(q, program, v, nodes, tris, primary, false, reps);
+        cl_program program = clpt::build_program(q.context(), dev, src, (v.wide ? wide_options : base_options) + v.defines,
+                                                 "", sources, &info);
+        const clpt::DeviceBuffer& vn = v.wide ? wide_nodes : nodes;
+        Traced tp = trace(q, program, v, vn, tris, primary, false, reps);
         if (vi == 0) {
           // ---- Secondary rays from base's primary hits (every variant traces the same rays) ----
           glm::vec3 sun = scene.has_sun ? scene.sun.direction : glm::normalize(glm::vec3(0.4f, 1.0f, 0.6f));
@@ -287,8 +302,8 @@ int main(int argc, char** argv) {
         }
         Traced ts, tb;
         if (!shadow.empty()) {
-          ts = trace(q, program, v, nodes, tris, shadow, true, reps);
-          tb = trace(q, program, v, nodes, tris, bounce, false, reps);
+          ts = trace(q, program, v, vn, tris, shadow, true, reps);
+          tb = trace(q, program, v, vn, tris, bounce, false, reps);
         }
         clReleaseProgram(program);
         double ps = double(primary.size()) / tp.seconds_best / 1e6;
@@ -305,7 +320,7 @@ int main(int argc, char** argv) {
           check = std::to_string(mp) + " / " + std::to_string(ms) + " / " + std::to_string(mb);
         }
         std::printf("| %s | %zu | %u | %s | %.1f | %.1f | %.1f | %.1f | %s |\n", name.c_str(), packed.triangles.size(),
-                    packed.bvh_depth, v.name.c_str(), ps, ss, bs, 100.0 * hits / primary.size(), check.c_str());
+                    v.wide ? packed.wide_depth : packed.bvh_depth, v.name.c_str(), ps, ss, bs, 100.0 * hits / primary.size(), check.c_str());
         std::fflush(stdout);
       }
     }

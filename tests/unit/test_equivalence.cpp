@@ -128,6 +128,31 @@ TEST(Equivalence, SunAndEmitterSceneIndependentSeedsAgree) {
   clpt_scene_release(s);
 }
 
+// The compressed 8-wide BVH (CLPT_BVH=wide at load) renders the same image as the binary one: the
+// traversal finds the same closest hits, but the triangles are re-ordered, so the emitter table and
+// with it the light samples differ (independent seeds make that explicit).
+clpt_scene load_json_wide(const std::string& js) {
+  setenv("CLPT_BVH", "wide", 1);
+  clpt_scene s = load_json(js);
+  unsetenv("CLPT_BVH");
+  return s;
+}
+
+TEST(Equivalence, WideBvhAgreesWithBinary) {
+  REQUIRE_DEVICES();
+  clpt_scene binary = load_json(sun_scene_json(1.0f));
+  clpt_scene wide = load_json_wide(sun_scene_json(1.0f));
+  clpt_scene_info bi{}, wi{};
+  ASSERT_EQ(clpt_scene_get_info(binary, &bi), CLPT_OK);
+  ASSERT_EQ(clpt_scene_get_info(wide, &wi), CLPT_OK);
+  EXPECT_LT(wi.bvh_depth, bi.bvh_depth) << "the wide scene should carry the (shallower) wide BVH";
+  clpt_test::ZTestResult r = compare(binary, wide, 5000);
+  EXPECT_GE(r.pass_fraction, 0.9975);
+  EXPECT_GT(r.tested, 250u);
+  clpt_scene_release(binary);
+  clpt_scene_release(wide);
+}
+
 // Negative control: the test must see a 10 % brighter light. Otherwise a pass above means nothing.
 TEST(Equivalence, DetectsABrighterLight) {
   REQUIRE_DEVICES();

@@ -11,6 +11,9 @@ std::vector<uint32_t> host_layout() {
   return {
       sizeof(BvhChild), offsetof(BvhChild, index), offsetof(BvhChild, max_x), offsetof(BvhChild, count),
       sizeof(BvhNode), offsetof(BvhNode, child) + sizeof(BvhChild),
+      sizeof(WideBvhNode), offsetof(WideBvhNode, exps_imask), offsetof(WideBvhNode, child_base),
+      offsetof(WideBvhNode, meta_hi), offsetof(WideBvhNode, qlo_x), offsetof(WideBvhNode, qlo_z),
+      offsetof(WideBvhNode, qhi_x), offsetof(WideBvhNode, qhi_z),
       sizeof(TriangleGeom), offsetof(TriangleGeom, v1), offsetof(TriangleGeom, v2),
       sizeof(TriangleShade), offsetof(TriangleShade, i2), offsetof(TriangleShade, material),
       sizeof(TextureRef), offsetof(TextureRef, m01), offsetof(TextureRef, m02), offsetof(TextureRef, texture),

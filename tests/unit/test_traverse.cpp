@@ -55,20 +55,30 @@ std::vector<RayRecord> random_rays(const clpt::Scene& s, size_t n, uint32_t seed
   return rays;
 }
 
-void check_scene(const clpt::Scene& scene, bool brute_force) {
+// wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE) instead of the binary one; the reference is then
+// brute force or the binary host BVH over the same (re-ordered) triangles.
+void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false) {
   clpt::DeviceEntry dev;
   if (!clpt_test::internal_test_device(&dev)) GTEST_SKIP() << "no OpenCL device '" << clpt_test::device_spec() << "'";
-  clpt::PackedScene packed = clpt::pack_scene(scene);
+  clpt::PackOptions po = clpt::default_pack_options();
+  po.wide_bvh = wide;
+  clpt::PackedScene packed = clpt::pack_scene(scene, {}, po);
+  const uint32_t depth = wide ? packed.wide_depth : packed.bvh_depth;
   clpt::DeviceQueue q(dev);
   cl_program program = clpt_test::build_test_program(
       q, "tests/traverse_test.cl",
       // Correctly rounded division: NVIDIA's default approximate division would make device t differ
       // from the host reference by ulps (the renderer does not need bit-identity, this test does).
-      "-cl-fp32-correctly-rounded-divide-sqrt -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1));
+      "-cl-fp32-correctly-rounded-divide-sqrt -DCLPT_BVH_STACK_SIZE=" + std::to_string(depth + 1) +
+          (wide ? " -DCLPT_BVH_WIDE" : ""));
   std::vector<RayRecord> rays = random_rays(scene, 20000, 42);
   const size_t n = rays.size();
-  clpt::DeviceBuffer nodes(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, packed.nodes.size() * sizeof(BvhNode),
-                           packed.nodes.data(), "nodes");
+  clpt::DeviceBuffer nodes = wide ? clpt::DeviceBuffer(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                                       packed.wide_nodes.size() * sizeof(WideBvhNode),
+                                                       packed.wide_nodes.data(), "wide nodes")
+                                  : clpt::DeviceBuffer(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                                       packed.nodes.size() * sizeof(BvhNode), packed.nodes.data(),
+                                                       "nodes");
   clpt::DeviceBuffer tris(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                           packed.triangles.size() * sizeof(TriangleGeom), packed.triangles.data(), "triangles");
   clpt::DeviceBuffer rb(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, n * sizeof(RayRecord), rays.data(), "rays");
@@ -127,7 +137,8 @@ void check_scene(const clpt::Scene& scene, bool brute_force) {
   EXPECT_EQ(mismatches, 0u);
   EXPECT_LT(ties, n / 100) << "exact ties should be rare";
   EXPECT_GT(hit_count, n / 3) << "the ray set should hit the geometry often";
-  std::printf("%zu rays, %zu hits, %zu exact ties, BVH depth %u\n", n, hit_count, ties, packed.bvh_depth);
+  std::printf("%zu rays, %zu hits, %zu exact ties, %s BVH depth %u\n", n, hit_count, ties, wide ? "wide" : "binary",
+              depth);
 }
 
 clpt::Scene generated_scene() {
@@ -154,6 +165,22 @@ TEST(DeviceTraversal, DamagedHelmetGridMatchesHostBvh) {
   std::string path = clpt_test::shared_dir() + "/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf";
   if (!clpt_test::file_exists(path)) GTEST_SKIP() << path << " not found (the shared scenes are absent)";
   check_scene(clpt::load_gltf_file(path), false);
+}
+
+TEST(DeviceTraversal, WideBvhGeneratedSpheresMatchBruteForce) { check_scene(generated_scene(), true, true); }
+
+TEST(DeviceTraversal, WideBvhCornellBoxMatchesBruteForce) { check_scene(clpt::load_default_scene(), true, true); }
+
+TEST(DeviceTraversal, WideBvhDamagedHelmetMatchesBruteForce) {
+  std::string path = clpt_test::shared_dir() + "/scenes/DamagedHelmet/DamagedHelmet.gltf";
+  if (!clpt_test::file_exists(path)) GTEST_SKIP() << path << " not found (the shared scenes are absent)";
+  check_scene(clpt::load_gltf_file(path), true, true);
+}
+
+TEST(DeviceTraversal, WideBvhDamagedHelmetGridMatchesHostBvh) {
+  std::string path = clpt_test::shared_dir() + "/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf";
+  if (!clpt_test::file_exists(path)) GTEST_SKIP() << path << " not found (the shared scenes are absent)";
+  check_scene(clpt::load_gltf_file(path), false, true);
 }
 
 }  // namespace

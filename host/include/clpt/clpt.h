@@ -134,11 +134,12 @@ typedef struct clpt_scene_info {
   uint32_t emissive_triangle_count;
   uint32_t has_camera;              /* 1 if the scene file provided the camera in use */
   uint32_t has_sun;                 /* 1 if a KHR_lights_punctual directional light is the sun */
-  uint32_t bvh_node_count;
+  uint32_t bvh_node_count;          /* of the BVH the renderer traverses (see bvh_width) */
   uint32_t bvh_depth;               /* levels below the root, so the traversal stack size */
-  double bvh_build_seconds;         /* wall time of the BVH build */
-  double bvh_sah_cost;              /* SAH cost of the built tree (traversal cost 1, triangle cost 1) */
+  double bvh_build_seconds;         /* wall time of the BVH build (and of its collapse when wide) */
+  double bvh_sah_cost;              /* SAH cost of the binary tree (traversal cost 1, triangle cost 1) */
   float bounds_min[3], bounds_max[3];
+  uint32_t bvh_width;               /* 2: binary BVH; 8: the compressed 8-wide BVH (CLPT_BVH=wide) */
 } clpt_scene_info;
 
 /* What the scene uses, each a kernel feature (the kernel is specialised: features a scene lacks are
