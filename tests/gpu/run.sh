@@ -21,7 +21,8 @@
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
 #   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all) and clpt_trace_bench on
 #           each of CLPT_GPU_DEVICES (default "nvidia cpu")
-#   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA
+#   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
+#           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
@@ -96,9 +97,13 @@ want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   note "render cornell-$dev.exr: exit $?"
 done
 # Path tracing at 1080p and time to a target error (issue #3): the GPU only (minutes on a CPU).
+# CLPT_GPU_PT_BVH (default "binary") lists the BVH layouts to run it with (binary, wide: CLPT_BVH).
 if want pt; then
-timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt > "$out/logs/bench-pt.md" 2>&1
-note ""; note "### clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt.md" >> "$summary"
+for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
+  CLPT_BVH=$bvh timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt \
+    > "$out/logs/bench-pt-$bvh.md" 2>&1
+  note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
+done
 fi
 # The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
 if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
