@@ -4,6 +4,8 @@
 // different launch splits; on the GPU machine A is NVIDIA and B PoCL (tests/gpu/run.sh).
 // Also a negative control: a slightly brighter light must be detected as different.
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "gltf_builder.h"
 #include "test_util.h"
@@ -131,21 +133,26 @@ TEST(Equivalence, SunAndEmitterSceneIndependentSeedsAgree) {
 // The compressed 8-wide BVH (CLPT_BVH=wide at load) renders the same image as the binary one: the
 // traversal finds the same closest hits, but the triangles are re-ordered, so the emitter table and
 // with it the light samples differ (independent seeds make that explicit).
-clpt_scene load_json_wide(const std::string& js) {
-  setenv("CLPT_BVH", "wide", 1);
+clpt_scene load_json_with_bvh(const std::string& js, const char* bvh) {
+  const char* old = std::getenv("CLPT_BVH");
+  const std::string saved = old ? old : "";
+  setenv("CLPT_BVH", bvh, 1);
   clpt_scene s = load_json(js);
-  unsetenv("CLPT_BVH");
+  if (old) setenv("CLPT_BVH", saved.c_str(), 1);
+  else unsetenv("CLPT_BVH");
   return s;
 }
 
 TEST(Equivalence, WideBvhAgreesWithBinary) {
   REQUIRE_DEVICES();
-  clpt_scene binary = load_json(sun_scene_json(1.0f));
-  clpt_scene wide = load_json_wide(sun_scene_json(1.0f));
+  clpt_scene binary = load_json_with_bvh(sun_scene_json(1.0f), "binary");
+  clpt_scene wide = load_json_with_bvh(sun_scene_json(1.0f), "wide");
   clpt_scene_info bi{}, wi{};
   ASSERT_EQ(clpt_scene_get_info(binary, &bi), CLPT_OK);
   ASSERT_EQ(clpt_scene_get_info(wide, &wi), CLPT_OK);
-  EXPECT_LT(wi.bvh_depth, bi.bvh_depth) << "the wide scene should carry the (shallower) wide BVH";
+  EXPECT_EQ(bi.bvh_width, 2u);
+  EXPECT_EQ(wi.bvh_width, 8u);
+  EXPECT_LT(wi.bvh_depth, bi.bvh_depth) << "the wide BVH is the shallower one";
   clpt_test::ZTestResult r = compare(binary, wide, 5000);
   EXPECT_GE(r.pass_fraction, 0.9975);
   EXPECT_GT(r.tested, 250u);
