@@ -492,6 +492,8 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
       const float3 scale = (float3)(as_float((w0.w & 0xffu) << 23), as_float(((w0.w >> 8) & 0xffu) << 23),
                                     as_float(((w0.w >> 16) & 0xffu) << 23));
       uint hits = 0u;
+#ifdef CLPT_BVH_WIDE_SCALAR
+      /* One child at a time (the A/B baseline of the float8 version below). */
 #pragma unroll
       for (uint i = 0u; i < 8u; ++i) {
         const uint meta = clpt_byte(w1.z, w1.w, i);
@@ -506,6 +508,41 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
         if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
         else tri_hits |= (meta >> 5) << (meta & 0x1fu);
       }
+#else
+      /* All 8 children at once in float8 (SIMD lanes on a CPU; a GPU runs the same scalar work as a
+       * loop). The same operations as clpt_box per lane: fmax / fmin drop a NaN operand exactly as
+       * its `x > acc ? x : acc` accumulators do, so every lane decides as clpt_box would. */
+      {
+        const float8 lx = p.x + convert_float8(as_uchar8(w2.xy)) * scale.x;
+        const float8 ly = p.y + convert_float8(as_uchar8(w2.zw)) * scale.y;
+        const float8 lz = p.z + convert_float8(as_uchar8(w3.xy)) * scale.z;
+        const float8 hx = p.x + convert_float8(as_uchar8(w3.zw)) * scale.x;
+        const float8 hy = p.y + convert_float8(as_uchar8(w4.xy)) * scale.y;
+        const float8 hz = p.z + convert_float8(as_uchar8(w4.zw)) * scale.z;
+        const float8 nx = ((r.neg.x ? hx : lx) - r.org.x) * r.inv.x;
+        const float8 ny = ((r.neg.y ? hy : ly) - r.org.y) * r.inv.y;
+        const float8 nz = ((r.neg.z ? hz : lz) - r.org.z) * r.inv.z;
+        const float8 fx = ((r.neg.x ? lx : hx) - r.org.x) * r.inv.x;
+        const float8 fy = ((r.neg.y ? ly : hy) - r.org.y) * r.inv.y;
+        const float8 fz = ((r.neg.z ? lz : hz) - r.org.z) * r.inv.z;
+        const float8 tn = fmax(nz, fmax(ny, fmax(nx, (float8)(r.tmin_box))));
+        float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
+        tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
+        const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
+        tf = fmin(tf, (float8)(tb));
+        const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
+                        convert_int8(as_uchar8(w1.zw) != (uchar8)(0));
+        int lane[8];
+        vstore8(in, 0, lane);
+#pragma unroll
+        for (uint i = 0u; i < 8u; ++i) {
+          if (!lane[i]) continue;
+          const uint meta = clpt_byte(w1.z, w1.w, i);
+          if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
+          else tri_hits |= (meta >> 5) << (meta & 0x1fu);
+        }
+      }
+#endif
       g_base = w1.x;
       g_hits = hits;
       g_imask = w0.w >> 24;
