@@ -91,7 +91,7 @@ PackOptions default_pack_options() {
   const char* v = std::getenv("CLPT_ALL_FEATURES");
   o.all_features = v && *v && std::strcmp(v, "0") != 0;
   const char* b = std::getenv("CLPT_BVH");
-  o.wide_bvh = b && std::strcmp(b, "wide") == 0;
+  o.wide_bvh = !(b && std::strcmp(b, "binary") == 0);
   return o;
 }
 

@@ -45,9 +45,10 @@ struct PackOptions {
   bool all_features = false;
   // Mip levels stored per image (1 = level 0 only). The kernel chooses among them by ray cones.
   uint32_t max_mip_levels = 32;
-  // Also build the compressed 8-wide BVH (host/bvh/wide_bvh.h) and render with it. The environment
-  // variable CLPT_BVH=wide turns it on for scenes loaded through the C API (CLPT_BVH=binary off).
-  bool wide_bvh = false;
+  // Also build the compressed 8-wide BVH (host/bvh/wide_bvh.h) and render with it (the default: on
+  // PoCL it renders 1.1-3.5x the samples/s of the binary BVH, tests/bench/RESULTS.md). The
+  // environment variable CLPT_BVH=binary turns it off for scenes loaded through the C API.
+  bool wide_bvh = true;
 };
 
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).

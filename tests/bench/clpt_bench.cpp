@@ -4,7 +4,9 @@
 //
 // Sections: kernel build (cold / cached), samples per second (Cornell box 512², DamagedHelmet
 // 512²), BVH build rate and device memory per triangle (DamagedHelmetGrid), Cornell box error
-// against the Mitsuba 3 reference, the sampler (Sobol vs independent relMSE at equal spp). Scenes from ../shared are skipped when absent.
+// against the Mitsuba 3 reference, the sampler (Sobol vs independent relMSE at equal spp), kernel
+// specialisation (features) and the BVH layouts (layout: binary vs compressed 8-wide). Scenes from
+// ../shared are skipped when absent.
 #include <unistd.h>
 
 #include <algorithm>
@@ -770,6 +772,50 @@ int main(int argc, char** argv) {
       const char* name = path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf";
       std::printf("| %s | specialised | %.3f | %.2f |\n", name, rate[0] / 1e6, rate[0] / rate[1]);
       std::printf("| %s | all features | %.3f | 1.00 |\n", name, rate[1] / 1e6);
+    }
+  }
+
+  if (want("layout")) {
+    // The BVH layouts (CLPT_BVH=binary / wide at load, host/scene/pack.h): path-tracing samples/s of
+    // each, both renderers alive and taking turns, best of 5 rounds (as the features section).
+    const bool gpu = di.type == CLPT_DEVICE_GPU;
+    const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
+    section(gpu ? "BVH layout: binary vs compressed 8-wide, path tracing 1920x1080, max depth 8"
+                : "BVH layout: binary vs compressed 8-wide, path tracing 256x256, max depth 8");
+    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
+    std::printf("| scene | BVH | depth | Msamples/s (best of 5) | wide / binary |\n|---|---|---:|---:|---:|\n");
+    std::vector<std::string> scenes = {""};
+    if (exists(helmet)) scenes.push_back(helmet);
+    if (exists(grid)) scenes.push_back(grid);
+    for (const std::string& path : scenes) {
+      double rate[2] = {0.0, 0.0};
+      uint32_t depth[2] = {0, 0};
+      clpt_scene s[2];
+      clpt_renderer r[2];
+      for (int wide = 0; wide < 2; ++wide) {
+        setenv("CLPT_BVH", wide ? "wide" : "binary", 1);
+        s[wide] = load(ctx, path);
+        clpt_scene_info si{};
+        clpt_scene_get_info(s[wide], &si);
+        depth[wide] = si.bvh_depth;
+        r[wide] = renderer(ctx, s[wide], int32_t(dev), w, h, 8);
+        if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[wide], hdr.c_str());
+      }
+      unsetenv("CLPT_BVH");
+      for (int round = 0; round < 5; ++round)
+        for (int wide = 0; wide < 2; ++wide) {
+          uint32_t spp = 0;
+          rate[wide] = std::max(rate[wide], samples_per_second(r[wide], w, h, 0.5 * o.seconds, &spp));
+        }
+      for (int wide = 0; wide < 2; ++wide) {
+        clpt_renderer_release(r[wide]);
+        clpt_scene_release(s[wide]);
+      }
+      const std::string name = path.empty() ? "Cornell box (built in)"
+                                            : path.substr(path.find_last_of('/') + 1) + (exists(hdr) ? " + courtyard.hdr" : "");
+      std::printf("| %s | binary | %u | %.3f | 1.00 |\n", name.c_str(), depth[0], rate[0] / 1e6);
+      std::printf("| %s | wide | %u | %.3f | %.2f |\n", name.c_str(), depth[1], rate[1] / 1e6, rate[1] / rate[0]);
+      std::fflush(stdout);
     }
   }
 

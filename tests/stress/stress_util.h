@@ -20,6 +20,8 @@
 #include <glm/glm.hpp>
 
 #include "bvh/bvh.h"
+#include "bvh/wide_bvh.h"
+#include "scene/pack.h"
 #include "device/device.h"
 #include "shared/layout.h"
 #include "test_util.h"
@@ -253,8 +255,11 @@ inline Mesh welded(const std::vector<glm::vec3>& positions, const std::vector<gl
 }
 
 // ---- BVH in the shared layout ----
+// The device traverses the layout the renderer uses (the compressed 8-wide BVH unless
+// CLPT_BVH=binary); the host references use the binary BVH, which indexes the same triangles.
 struct TraceScene {
   clpt::Bvh bvh;
+  clpt::WideBvh wide;               // empty nodes: the device traverses `bvh`
   std::vector<TriangleGeom> tris;   // leaf order
   std::vector<uint32_t> original;   // leaf index → index into the source triangles
   std::vector<uint32_t> leaf;       // source triangle → leaf index
@@ -268,6 +273,7 @@ inline TraceScene make_trace_scene(const std::vector<glm::vec3>& p, const std::v
     boxes[i].max = glm::max(p[tri[i].x], glm::max(p[tri[i].y], p[tri[i].z]));
   }
   s.bvh = clpt::build_bvh(boxes);
+  if (clpt::default_pack_options().wide_bvh) s.wide = clpt::build_wide_bvh(&s.bvh, boxes);
   s.original = s.bvh.triangle_order;
   s.leaf.assign(tri.size(), CLPT_INVALID_INDEX);
   for (uint32_t i = 0; i < s.original.size(); ++i) {
@@ -308,14 +314,18 @@ class Device {
   const clpt::DeviceQueue& queue() const { return queue_; }
 
   void load(const TraceScene& s) {
-    nodes_ = buffer(s.bvh.nodes, "BVH nodes");
+    const bool wide = !s.wide.nodes.empty();
+    nodes_ = wide ? buffer(s.wide.nodes, "wide BVH nodes") : buffer(s.bvh.nodes, "BVH nodes");
     tris_ = buffer(s.tris, "triangles");
     // The renderer's option (host/render: depth + 1), rounded up so few programs are built.
-    uint32_t stack = (clpt::bvh_stack_size(s.bvh) + 1 + 15) / 16 * 16;
-    auto it = programs_.find(stack);
+    const uint32_t depth = wide ? std::max(s.wide.depth, 1u) : clpt::bvh_stack_size(s.bvh);
+    const uint32_t stack = (depth + 1 + 15) / 16 * 16;
+    const uint32_t key = stack * 2 + (wide ? 1u : 0u);
+    auto it = programs_.find(key);
     if (it == programs_.end())
-      it = programs_.emplace(stack, clpt_test::build_test_program(queue_, "tests/stress_test.cl",
-                                                                  "-DCLPT_BVH_STACK_SIZE=" + std::to_string(stack)))
+      it = programs_.emplace(key, clpt_test::build_test_program(queue_, "tests/stress_test.cl",
+                                                                "-DCLPT_BVH_STACK_SIZE=" + std::to_string(stack) +
+                                                                    (wide ? " -DCLPT_BVH_WIDE" : "")))
                .first;
     program_ = it->second;
   }

@@ -129,12 +129,17 @@ std::vector<RayRecord> normal_rays(const std::vector<glm::vec3>& p, const std::v
   return rays;
 }
 
-// Work per ray on the host reference traversal: inner nodes visited + triangles tested.
+// Work per ray on the host twin of the device's traversal (the wide BVH's when the device traverses
+// it, else the binary one's): inner nodes visited + triangles tested.
 double work(const stress::TraceScene& sc, const std::vector<RayRecord>& rays, bool any) {
   clpt::TraversalStats st;
+  const bool wide = !sc.wide.nodes.empty();
   for (const RayRecord& rr : rays) {
-    if (any) clpt::intersect_any(sc.bvh, sc.tris, stress::host_ray(rr), &st);
-    else clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rr), &st);
+    const clpt::HostRay hr = stress::host_ray(rr);
+    if (wide && any) clpt::intersect_any_wide(sc.wide, sc.tris, hr, &st);
+    else if (wide) clpt::intersect_closest_wide(sc.wide, sc.tris, hr, &st);
+    else if (any) clpt::intersect_any(sc.bvh, sc.tris, hr, &st);
+    else clpt::intersect_closest(sc.bvh, sc.tris, hr, &st);
   }
   return rays.empty() ? 0.0 : double(st.triangles + st.nodes) / double(rays.size());
 }

@@ -130,7 +130,8 @@ TEST(Equivalence, SunAndEmitterSceneIndependentSeedsAgree) {
   clpt_scene_release(s);
 }
 
-// The compressed 8-wide BVH (CLPT_BVH=wide at load) renders the same image as the binary one: the
+// The compressed 8-wide BVH (the default; CLPT_BVH=binary at load for the other) renders the same
+// image as the binary one: the
 // traversal finds the same closest hits, but the triangles are re-ordered, so the emitter table and
 // with it the light samples differ (independent seeds make that explicit).
 clpt_scene load_json_with_bvh(const std::string& js, const char* bvh) {

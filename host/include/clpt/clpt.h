@@ -139,7 +139,7 @@ typedef struct clpt_scene_info {
   double bvh_build_seconds;         /* wall time of the BVH build (and of its collapse when wide) */
   double bvh_sah_cost;              /* SAH cost of the binary tree (traversal cost 1, triangle cost 1) */
   float bounds_min[3], bounds_max[3];
-  uint32_t bvh_width;               /* 2: binary BVH; 8: the compressed 8-wide BVH (CLPT_BVH=wide) */
+  uint32_t bvh_width;               /* 8: the compressed 8-wide BVH (default); 2: binary (CLPT_BVH=binary) */
 } clpt_scene_info;
 
 /* What the scene uses, each a kernel feature (the kernel is specialised: features a scene lacks are
