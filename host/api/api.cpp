@@ -183,10 +183,11 @@ clpt_status clpt_scene_get_info(clpt_scene scene, clpt_scene_info* info) {
   info->emissive_triangle_count = static_cast<uint32_t>(p.emitters.size());
   info->has_camera = s.has_camera ? 1 : 0;
   info->has_sun = s.has_sun ? 1 : 0;
-  const bool wide = !p.wide_nodes.empty();
-  info->bvh_node_count = static_cast<uint32_t>(wide ? p.wide_nodes.size() : p.nodes.size());
-  info->bvh_depth = wide ? p.wide_depth : p.bvh_depth;
-  info->bvh_width = wide ? 8u : 2u;
+  info->bvh_node_count = static_cast<uint32_t>(p.nodes.size());
+  info->bvh_depth = p.bvh_depth;
+  info->wide_bvh_node_count = static_cast<uint32_t>(p.wide_nodes.size());
+  info->wide_bvh_depth = p.wide_depth;
+  info->bvh_layout = p.bvh_layout == clpt::BvhLayout::Binary ? 2u : (p.bvh_layout == clpt::BvhLayout::Wide ? 8u : 0u);
   info->bvh_build_seconds = p.bvh_build_seconds;
   info->bvh_sah_cost = p.bvh_sah_cost;
   for (int k = 0; k < 3; ++k) {

@@ -53,7 +53,7 @@ clpt_status clpt_scene_get_memory(clpt_scene scene, clpt_scene_memory* m) {
   if (!scene || !m) return CLPT_ERROR_INVALID_ARGUMENT;
   const clpt::PackedScene& p = scene->packed;
   *m = clpt_scene_memory{};
-  m->bvh = p.wide_nodes.empty() ? bytes_of(p.nodes) : bytes_of(p.wide_nodes);
+  m->bvh = bytes_of(p.nodes) + bytes_of(p.wide_nodes);  // a renderer uploads one of them
   m->geometry = bytes_of(p.triangles);
   m->shading = bytes_of(p.shading) + bytes_of(p.normals) + bytes_of(p.tangents) +
                bytes_of(p.texcoords[0]) + bytes_of(p.texcoords[1]) + bytes_of(p.colors) +

@@ -214,8 +214,11 @@ int info_scene(const std::string& path, bool allow_outside) {
   const uint32_t nf = clpt_scene_feature_count(c.scene);
   for (uint32_t i = 0; i < nf; ++i) std::printf(" %s", clpt_scene_feature(c.scene, i));
   std::printf("%s\n", nf ? "" : " (none)");
-  std::printf("  BVH        %u-wide, %u nodes, depth %u, SAH cost %.1f (binary), built in %.3f s\n", si.bvh_width,
-              si.bvh_node_count, si.bvh_depth, si.bvh_sah_cost, si.bvh_build_seconds);
+  std::printf("  BVH        binary %u nodes, depth %u, SAH cost %.1f; 8-wide %u nodes, depth %u; built in %.3f s;"
+              " rendered with %s\n",
+              si.bvh_node_count, si.bvh_depth, si.bvh_sah_cost, si.wide_bvh_node_count, si.wide_bvh_depth,
+              si.bvh_build_seconds,
+              si.bvh_layout == 2 ? "binary" : (si.bvh_layout == 8 ? "8-wide" : "8-wide on CPUs, binary on GPUs"));
   std::printf("  memory     BVH %s, geometry %s, shading %s, textures %s (total %s + film)\n",
               format_bytes(mem.bvh).c_str(), format_bytes(mem.geometry).c_str(),
               format_bytes(mem.shading).c_str(), format_bytes(mem.textures).c_str(),

@@ -55,8 +55,8 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
   return cam;
 }
 
-std::string Renderer::build_options(const PackedScene& packed, bool werror) {
-  const bool wide = !packed.wide_nodes.empty();
+std::string Renderer::build_options(const PackedScene& packed, bool werror, bool gpu) {
+  const bool wide = use_wide_bvh(packed, gpu);
   return build_options(packed.features, wide ? packed.wide_depth : packed.bvh_depth, werror, wide);
 }
 
@@ -81,7 +81,7 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   queue_ = std::make_unique<DeviceQueue>(device);
   cl_context ctx = queue_->context();
   sources_ = &sources;
-  wide_bvh_ = !packed.wide_nodes.empty();
+  wide_bvh_ = use_wide_bvh(packed, device.info.type == CLPT_DEVICE_GPU);
   bvh_depth_ = wide_bvh_ ? packed.wide_depth : packed.bvh_depth;
 
   // ---- Program ----

@@ -89,7 +89,7 @@ class Renderer {
   virtual void read_film(float* sums, uint32_t* counts) const;
 
   // The options the render kernel is built with for this scene (features, stack size, …).
-  static std::string build_options(const PackedScene& packed, bool werror);
+  static std::string build_options(const PackedScene& packed, bool werror, bool gpu);
   // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
   static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror, bool wide = false);
 
@@ -109,7 +109,7 @@ class Renderer {
   const KernelSources* sources_ = nullptr;       // the context's, which outlives the renderer
   uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
   uint32_t bvh_depth_ = 0;  // of the BVH the kernel traverses
-  bool wide_bvh_ = false;   // PackedScene::wide_nodes (CLPT_BVH_WIDE)
+  bool wide_bvh_ = false;   // traverses PackedScene::wide_nodes (CLPT_BVH_WIDE): use_wide_bvh
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;

@@ -86,12 +86,19 @@ glm::vec4 decode_tangent_oct(uint32_t v) {
   return glm::vec4(oct_unfold(std::max(x, -1.0f), std::max(y, -1.0f)), (v >> 31) ? -1.0f : 1.0f);
 }
 
+bool use_wide_bvh(const PackedScene& packed, bool gpu) {
+  if (packed.wide_nodes.empty() || packed.bvh_layout == BvhLayout::Binary) return false;
+  return packed.bvh_layout == BvhLayout::Wide || !gpu;
+}
+
 PackOptions default_pack_options() {
   PackOptions o;
   const char* v = std::getenv("CLPT_ALL_FEATURES");
   o.all_features = v && *v && std::strcmp(v, "0") != 0;
   const char* b = std::getenv("CLPT_BVH");
-  o.wide_bvh = !(b && std::strcmp(b, "binary") == 0);
+  const bool binary = b && std::strcmp(b, "binary") == 0, wide = b && std::strcmp(b, "wide") == 0;
+  o.wide_bvh = !binary;
+  o.bvh_layout = binary ? BvhLayout::Binary : (wide ? BvhLayout::Wide : BvhLayout::Auto);
   return o;
 }
 
@@ -350,6 +357,7 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
     out.wide_nodes = std::move(wide.nodes);
     out.wide_depth = wide.depth;
   }
+  out.bvh_layout = options.wide_bvh ? options.bvh_layout : BvhLayout::Binary;
   out.bvh_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.nodes = std::move(bvh.nodes);
   out.bvh_depth = bvh.depth;

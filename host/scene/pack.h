@@ -12,12 +12,22 @@
 
 namespace clpt {
 
+// Which BVH a renderer traverses. Auto: the compressed 8-wide BVH on CPU devices, the binary one on
+// GPUs (measured: on PoCL the wide one renders 1.06-3.5x the samples/s, on an H100 the binary one
+// traces 1.4x the incoherent rays; tests/bench/RESULTS.md).
+enum class BvhLayout { Auto, Binary, Wide };
+
+struct PackedScene;
+// The layout a renderer on a device of this type uses for the scene (Binary when no wide BVH was built).
+bool use_wide_bvh(const PackedScene& packed, bool gpu);
+
 struct PackedScene {
   std::vector<BvhNode> nodes;
-  // The compressed 8-wide BVH over the same triangles, when PackOptions::wide_bvh: the renderer then
-  // traverses it instead of `nodes` (-DCLPT_BVH_WIDE) with a stack of wide_depth + 1 entries.
+  // The compressed 8-wide BVH over the same triangles (empty unless PackOptions::wide_bvh), and which
+  // of the two a renderer traverses (use_wide_bvh): -DCLPT_BVH_WIDE with a stack of wide_depth + 1.
   std::vector<WideBvhNode> wide_nodes;
   uint32_t wide_depth = 0;
+  BvhLayout bvh_layout = BvhLayout::Auto;
   std::vector<TriangleGeom> triangles;      // leaf order
   std::vector<TriangleShade> shading;       // leaf order
   // Per-vertex arrays (layout.h describes the encodings); each empty when the scene lacks it.
@@ -45,10 +55,11 @@ struct PackOptions {
   bool all_features = false;
   // Mip levels stored per image (1 = level 0 only). The kernel chooses among them by ray cones.
   uint32_t max_mip_levels = 32;
-  // Also build the compressed 8-wide BVH (host/bvh/wide_bvh.h) and render with it (the default: on
-  // PoCL it renders 1.1-3.5x the samples/s of the binary BVH, tests/bench/RESULTS.md). The
-  // environment variable CLPT_BVH=binary turns it off for scenes loaded through the C API.
+  // Also build the compressed 8-wide BVH (host/bvh/wide_bvh.h), so renderers may traverse it, and
+  // which layout they use. The environment variable CLPT_BVH (binary | wide; unset: auto) sets both
+  // for scenes loaded through the C API: binary builds no wide BVH.
   bool wide_bvh = true;
+  BvhLayout bvh_layout = BvhLayout::Auto;
 };
 
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).

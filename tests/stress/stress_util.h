@@ -255,11 +255,13 @@ inline Mesh welded(const std::vector<glm::vec3>& positions, const std::vector<gl
 }
 
 // ---- BVH in the shared layout ----
-// The device traverses the layout the renderer uses (the compressed 8-wide BVH unless
-// CLPT_BVH=binary); the host references use the binary BVH, which indexes the same triangles.
+// The device traverses the layout a renderer on it would (clpt::use_wide_bvh: CLPT_BVH, else the
+// wide BVH on CPUs and the binary one on GPUs); the host references use the binary BVH, which
+// indexes the same triangles.
 struct TraceScene {
   clpt::Bvh bvh;
-  clpt::WideBvh wide;               // empty nodes: the device traverses `bvh`
+  clpt::WideBvh wide;               // empty nodes: not built (CLPT_BVH=binary)
+  clpt::BvhLayout layout = clpt::BvhLayout::Auto;
   std::vector<TriangleGeom> tris;   // leaf order
   std::vector<uint32_t> original;   // leaf index → index into the source triangles
   std::vector<uint32_t> leaf;       // source triangle → leaf index
@@ -273,7 +275,9 @@ inline TraceScene make_trace_scene(const std::vector<glm::vec3>& p, const std::v
     boxes[i].max = glm::max(p[tri[i].x], glm::max(p[tri[i].y], p[tri[i].z]));
   }
   s.bvh = clpt::build_bvh(boxes);
-  if (clpt::default_pack_options().wide_bvh) s.wide = clpt::build_wide_bvh(&s.bvh, boxes);
+  const clpt::PackOptions po = clpt::default_pack_options();
+  if (po.wide_bvh) s.wide = clpt::build_wide_bvh(&s.bvh, boxes);
+  s.layout = po.wide_bvh ? po.bvh_layout : clpt::BvhLayout::Binary;
   s.original = s.bvh.triangle_order;
   s.leaf.assign(tri.size(), CLPT_INVALID_INDEX);
   for (uint32_t i = 0; i < s.original.size(); ++i) {
@@ -311,10 +315,14 @@ class Device {
     for (auto& [size, prog] : programs_) clReleaseProgram(prog);
   }
   std::string name() const { return std::string(queue_.device().info.name); }
+  bool wide() const { return wide_; }  // the loaded scene is traversed through its wide BVH
   const clpt::DeviceQueue& queue() const { return queue_; }
 
   void load(const TraceScene& s) {
-    const bool wide = !s.wide.nodes.empty();
+    const bool gpu = queue_.device().info.type == CLPT_DEVICE_GPU;
+    const bool wide = !s.wide.nodes.empty() && (s.layout == clpt::BvhLayout::Wide ||
+                                                (s.layout == clpt::BvhLayout::Auto && !gpu));
+    wide_ = wide;
     nodes_ = wide ? buffer(s.wide.nodes, "wide BVH nodes") : buffer(s.bvh.nodes, "BVH nodes");
     tris_ = buffer(s.tris, "triangles");
     // The renderer's option (host/render: depth + 1), rounded up so few programs are built.
@@ -422,6 +430,7 @@ class Device {
   std::map<uint32_t, cl_program> programs_;
   cl_program program_ = nullptr;
   clpt::DeviceBuffer nodes_, tris_;
+  bool wide_ = false;
 };
 
 #define STRESS_REQUIRE_DEVICE()                                                                        \

@@ -133,7 +133,7 @@ std::vector<RayRecord> normal_rays(const std::vector<glm::vec3>& p, const std::v
 // it, else the binary one's): inner nodes visited + triangles tested.
 double work(const stress::TraceScene& sc, const std::vector<RayRecord>& rays, bool any) {
   clpt::TraversalStats st;
-  const bool wide = !sc.wide.nodes.empty();
+  const bool wide = ::stress::Device::get() && ::stress::Device::get()->wide();
   for (const RayRecord& rr : rays) {
     const clpt::HostRay hr = stress::host_ray(rr);
     if (wide && any) clpt::intersect_any_wide(sc.wide, sc.tris, hr, &st);

@@ -130,8 +130,8 @@ TEST(Equivalence, SunAndEmitterSceneIndependentSeedsAgree) {
   clpt_scene_release(s);
 }
 
-// The compressed 8-wide BVH (the default; CLPT_BVH=binary at load for the other) renders the same
-// image as the binary one: the
+// The compressed 8-wide BVH (CLPT_BVH=wide at load) renders the same image as the binary one
+// (CLPT_BVH=binary): the
 // traversal finds the same closest hits, but the triangles are re-ordered, so the emitter table and
 // with it the light samples differ (independent seeds make that explicit).
 clpt_scene load_json_with_bvh(const std::string& js, const char* bvh) {
@@ -151,9 +151,10 @@ TEST(Equivalence, WideBvhAgreesWithBinary) {
   clpt_scene_info bi{}, wi{};
   ASSERT_EQ(clpt_scene_get_info(binary, &bi), CLPT_OK);
   ASSERT_EQ(clpt_scene_get_info(wide, &wi), CLPT_OK);
-  EXPECT_EQ(bi.bvh_width, 2u);
-  EXPECT_EQ(wi.bvh_width, 8u);
-  EXPECT_LT(wi.bvh_depth, bi.bvh_depth) << "the wide BVH is the shallower one";
+  EXPECT_EQ(bi.bvh_layout, 2u);
+  EXPECT_EQ(wi.bvh_layout, 8u);
+  EXPECT_EQ(bi.wide_bvh_node_count, 0u);
+  EXPECT_LT(wi.wide_bvh_depth, wi.bvh_depth) << "the wide BVH is the shallower one";
   clpt_test::ZTestResult r = compare(binary, wide, 5000);
   EXPECT_GE(r.pass_fraction, 0.9975);
   EXPECT_GT(r.tested, 250u);

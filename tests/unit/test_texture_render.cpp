@@ -670,6 +670,10 @@ TEST(TexturedRender, SharedScenesRenderWithTheirTextures) {
       {"MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf", "", 0, 0, 0},
   };
   for (const Case& c : cases) {
+    if (!clpt_test::file_exists(scenes + c.scene)) {  // a partial copy of the shared folder
+      std::printf("%-60s skipped: not found under %s\n", c.scene, scenes.c_str());
+      continue;
+    }
     const SharedResult r = compare_shared(scenes + c.scene, c.reference[0] ? refs + c.reference : "", c.reference[0] ? 32 : 4);
     EXPECT_TRUE(r.finite) << c.scene;
     std::printf("%-60s mean ratio %.4f  relMSE %.3e\n", c.scene, r.ratio, r.rel_mse);

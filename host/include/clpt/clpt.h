@@ -134,12 +134,15 @@ typedef struct clpt_scene_info {
   uint32_t emissive_triangle_count;
   uint32_t has_camera;              /* 1 if the scene file provided the camera in use */
   uint32_t has_sun;                 /* 1 if a KHR_lights_punctual directional light is the sun */
-  uint32_t bvh_node_count;          /* of the BVH the renderer traverses (see bvh_width) */
+  uint32_t bvh_node_count;          /* binary BVH */
   uint32_t bvh_depth;               /* levels below the root, so the traversal stack size */
-  double bvh_build_seconds;         /* wall time of the BVH build (and of its collapse when wide) */
+  double bvh_build_seconds;         /* wall time of the BVH build (and of the wide collapse) */
   double bvh_sah_cost;              /* SAH cost of the binary tree (traversal cost 1, triangle cost 1) */
   float bounds_min[3], bounds_max[3];
-  uint32_t bvh_width;               /* 8: the compressed 8-wide BVH (default); 2: binary (CLPT_BVH=binary) */
+  uint32_t wide_bvh_node_count;     /* the compressed 8-wide BVH (0 when not built: CLPT_BVH=binary) */
+  uint32_t wide_bvh_depth;
+  uint32_t bvh_layout;              /* what renderers traverse: 0 by device (the wide BVH on CPUs, the
+                                       binary one on GPUs; CLPT_BVH unset), 2 binary, 8 wide */
 } clpt_scene_info;
 
 /* What the scene uses, each a kernel feature (the kernel is specialised: features a scene lacks are
