@@ -748,7 +748,14 @@ int main(int argc, char** argv) {
     // counts, so other load on the machine biases neither side.
     std::printf("| scene | kernel | Msamples/s (best of 5) | ratio |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
-    if (exists(helmet)) scenes.push_back(helmet);
+    for (const char* rel : {"DamagedHelmet/DamagedHelmet.cam.gltf", "CornellBox/CornellBox.gltf",
+                            "WaterBottle/PF_WaterBottle_MR.cam.gltf", "Suzanne/Suzanne.cam.gltf",
+                            "RoughnessSpheresGrid/PBR_RoughnessLevels_Grid.cam.gltf",
+                            "MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf",
+                            "DamagedHelmetGrid/DamagedHelmetGrid.gltf"}) {
+      const std::string path = o.shared + "/scenes/" + rel;
+      if (exists(path)) scenes.push_back(path);
+    }
     for (const std::string& path : scenes) {
       double rate[2] = {0.0, 0.0};
       clpt_scene s[2];
@@ -769,9 +776,10 @@ int main(int argc, char** argv) {
         clpt_renderer_release(r[all]);
         clpt_scene_release(s[all]);
       }
-      const char* name = path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf";
-      std::printf("| %s | specialised | %.3f | %.2f |\n", name, rate[0] / 1e6, rate[0] / rate[1]);
-      std::printf("| %s | all features | %.3f | 1.00 |\n", name, rate[1] / 1e6);
+      const std::string name = path.empty() ? "Cornell box (built in)" : path.substr(path.find_last_of('/') + 1);
+      std::printf("| %s | specialised | %.3f | %.2f |\n", name.c_str(), rate[0] / 1e6, rate[0] / rate[1]);
+      std::printf("| %s | all features | %.3f | 1.00 |\n", name.c_str(), rate[1] / 1e6);
+      std::fflush(stdout);
     }
   }
 
