@@ -23,6 +23,7 @@ DeviceBuffer upload(cl_context ctx, const std::vector<T>& data, const char* what
 // Launches are kept short: GPUs have display watchdogs and the viewer needs frequent results.
 constexpr double kTargetLaunchSecondsGpu = 0.03;
 constexpr double kTargetLaunchSecondsCpu = 0.25;
+constexpr size_t kCpuWorkGroupWidth = 64;
 
 // FNV-1a, 64 bit: a stable hash of bytes (settings_hash; the same on every host).
 uint64_t fnv1a(const void* data, size_t size, uint64_t h = 14695981039346656037ull) {
@@ -202,8 +203,14 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
                   emitters_.get(), punctual_.get(), env_texels_.get(), env_cdf_.get(),
                   film_sum_.get(), film_count_.get(), nonfinite_.get());
+  // On a CPU a fixed work-group shape (the kernel skips the padding): PoCL compiles a kernel per
+  // work-group size at its first launch, and letting it choose from the global size made every new
+  // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice.
+  const bool cpu = queue_->device().info.type != CLPT_DEVICE_GPU;
+  const size_t local[2] = {kCpuWorkGroupWidth, 1};
   size_t global[2] = {config_.width, rows};
-  check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, nullptr, 0, nullptr, nullptr),
+  if (cpu) global[0] = (global[0] + kCpuWorkGroupWidth - 1) / kCpuWorkGroupWidth * kCpuWorkGroupWidth;
+  check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, cpu ? local : nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
 }
 
@@ -230,6 +237,9 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
       return false;
     }
     uint32_t n = std::min(spp_per_launch_, samples - done);
+    // The renderer's first pass also pays for what the driver does at a kernel's first launch
+    // (PoCL compiles then): it is not a measurement to size launches from.
+    const bool first_pass = stats_.launches == 0;
     // One pass of n samples: the whole image, or row bands when a sample takes longer than the
     // target (cancellation waits for the pass, so the film always holds whole passes).
     const uint32_t height = config_.height;
@@ -251,7 +261,7 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
     samples_ += n;
     next_sample_ += n;
     done += n;
-    if (config_.samples_per_launch == 0 && n == spp_per_launch_) {
+    if (config_.samples_per_launch == 0 && n == spp_per_launch_ && !first_pass) {
       if (n == 1 && dt_band_max > target) {
         // One sample of a band is over the target: narrower bands (at least one row).
         const double rows = double(band) * target / dt_band_max;

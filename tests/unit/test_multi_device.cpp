@@ -156,7 +156,9 @@ TEST(Renderer, RowBandsGiveTheSameFilm) {
   Renderer b(s.device, *s.sources, s.scene, s.packed, banded);
   b.render(kSpp, kNeverCancel);
   EXPECT_EQ(a.stats().launches, uint64_t(kSpp));
-  EXPECT_EQ(b.stats().launches, uint64_t(1 + (kSpp - 1) * whole.height)) << "one launch a row after the first pass";
+  // The first pass (which pays for the driver's first-launch compile) sizes nothing; the second
+  // measures a sample over the target, so the remaining passes are one launch a row.
+  EXPECT_EQ(b.stats().launches, uint64_t(2 + (kSpp - 2) * whole.height)) << "one launch a row after the second pass";
   const Film fa = read(a), fb = read(b);
   EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
   EXPECT_EQ(fa.counts, fb.counts);
