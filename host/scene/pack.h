@@ -13,8 +13,8 @@
 namespace clpt {
 
 // Which BVH a renderer traverses. Auto: the compressed 8-wide BVH on CPU devices, the binary one on
-// GPUs (measured: on PoCL the wide one renders 1.06-3.5x the samples/s, on an H100 the binary one
-// traces 1.4x the incoherent rays; tests/bench/RESULTS.md).
+// GPUs (measured: on PoCL the wide one renders 1.5-1.6x the samples/s on the DamagedHelmet scenes,
+// on an H100 the binary one traces 1.4x the incoherent rays; tests/bench/RESULTS.md).
 enum class BvhLayout { Auto, Binary, Wide };
 
 struct PackedScene;

@@ -805,7 +805,7 @@ int main(int argc, char** argv) {
         s[wide] = load(ctx, path);
         clpt_scene_info si{};
         clpt_scene_get_info(s[wide], &si);
-        depth[wide] = si.bvh_depth;
+        depth[wide] = wide ? si.wide_bvh_depth : si.bvh_depth;
         r[wide] = renderer(ctx, s[wide], int32_t(dev), w, h, 8);
         if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[wide], hdr.c_str());
       }
