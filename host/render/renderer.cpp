@@ -56,11 +56,6 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
   return cam;
 }
 
-std::string Renderer::build_options(const PackedScene& packed, bool werror, bool gpu) {
-  const bool wide = use_wide_bvh(packed, gpu);
-  return build_options(packed.features, wide ? packed.wide_depth : packed.bvh_depth, werror, wide);
-}
-
 std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide) {
   // The traversal stack holds at most one entry per inner level below the root (bvh.h, wide_bvh.h).
   std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);

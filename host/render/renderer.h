@@ -88,9 +88,8 @@ class Renderer {
   // The raw film: sums (4 floats a pixel) and counts; either may be null.
   virtual void read_film(float* sums, uint32_t* counts) const;
 
-  // The options the render kernel is built with for this scene (features, stack size, …).
-  static std::string build_options(const PackedScene& packed, bool werror, bool gpu);
-  // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
+  // The options the render kernel is built with (features, stack size, …). wide: the compressed
+  // 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
   static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror, bool wide = false);
 
  private:

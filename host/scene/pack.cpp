@@ -86,9 +86,13 @@ glm::vec4 decode_tangent_oct(uint32_t v) {
   return glm::vec4(oct_unfold(std::max(x, -1.0f), std::max(y, -1.0f)), (v >> 31) ? -1.0f : 1.0f);
 }
 
+bool use_wide_bvh(BvhLayout layout, bool wide_built, bool gpu) {
+  if (!wide_built || layout == BvhLayout::Binary) return false;
+  return layout == BvhLayout::Wide || !gpu;
+}
+
 bool use_wide_bvh(const PackedScene& packed, bool gpu) {
-  if (packed.wide_nodes.empty() || packed.bvh_layout == BvhLayout::Binary) return false;
-  return packed.bvh_layout == BvhLayout::Wide || !gpu;
+  return use_wide_bvh(packed.bvh_layout, !packed.wide_nodes.empty(), gpu);
 }
 
 PackOptions default_pack_options() {

@@ -18,7 +18,8 @@ namespace clpt {
 enum class BvhLayout { Auto, Binary, Wide };
 
 struct PackedScene;
-// The layout a renderer on a device of this type uses for the scene (Binary when no wide BVH was built).
+// Whether a renderer on a device of this type traverses the wide BVH (never when none was built).
+bool use_wide_bvh(BvhLayout layout, bool wide_built, bool gpu);
 bool use_wide_bvh(const PackedScene& packed, bool gpu);
 
 struct PackedScene {

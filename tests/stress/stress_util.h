@@ -320,8 +320,7 @@ class Device {
 
   void load(const TraceScene& s) {
     const bool gpu = queue_.device().info.type == CLPT_DEVICE_GPU;
-    const bool wide = !s.wide.nodes.empty() && (s.layout == clpt::BvhLayout::Wide ||
-                                                (s.layout == clpt::BvhLayout::Auto && !gpu));
+    const bool wide = clpt::use_wide_bvh(s.layout, !s.wide.nodes.empty(), gpu);
     wide_ = wide;
     nodes_ = wide ? buffer(s.wide.nodes, "wide BVH nodes") : buffer(s.bvh.nodes, "BVH nodes");
     tris_ = buffer(s.tris, "triangles");
