@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 
 namespace clpt {
 namespace {
@@ -24,6 +26,21 @@ DeviceBuffer upload(cl_context ctx, const std::vector<T>& data, const char* what
 constexpr double kTargetLaunchSecondsGpu = 0.03;
 constexpr double kTargetLaunchSecondsCpu = 0.25;
 constexpr size_t kCpuWorkGroupWidth = 64;
+// Persistent schedule: work-groups of this many work-items, this many groups per compute unit.
+constexpr size_t kPersistentGroup = 64;
+constexpr uint32_t kPersistentGroupsPerCu = 8;
+// The GPU defaults (Auto), from the H100 measurements in tests/bench/RESULTS.md.
+constexpr PtSchedule kGpuSchedule = PtSchedule::Pixel;
+constexpr TravStack kGpuTravStack = TravStack::Slot;
+
+// An environment variable's value if it is one of `a`, `b` (else nullptr; unset: nullptr).
+const char* env_choice(const char* name, const char* a, const char* b) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return nullptr;
+  if (std::strcmp(v, a) == 0) return a;
+  if (std::strcmp(v, b) == 0) return b;
+  fail(CLPT_ERROR_INVALID_ARGUMENT, std::string(name) + "=" + v + ": expected " + a + " or " + b);
+}
 
 // FNV-1a, 64 bit: a stable hash of bytes (settings_hash; the same on every host).
 uint64_t fnv1a(const void* data, size_t size, uint64_t h = 14695981039346656037ull) {
@@ -56,10 +73,13 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
   return cam;
 }
 
-std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide) {
+std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide,
+                                    bool persistent, bool tnear) {
   // The traversal stack holds at most one entry per inner level below the root (bvh.h, wide_bvh.h).
   std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);
   if (wide) opts += " -DCLPT_BVH_WIDE";
+  else if (tnear) opts += " -DCLPT_TRAV_STACK_TNEAR";
+  if (persistent) opts += " -DCLPT_PT_PERSISTENT";
   std::string features = feature_defines(feature_bits);
   if (!features.empty()) opts += " " + features;
   if (werror) opts += " -Werror";
@@ -77,8 +97,10 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   queue_ = std::make_unique<DeviceQueue>(device);
   cl_context ctx = queue_->context();
   sources_ = &sources;
-  wide_bvh_ = use_wide_bvh(packed, device.info.type == CLPT_DEVICE_GPU);
+  const bool gpu = device.info.type == CLPT_DEVICE_GPU;
+  wide_bvh_ = use_wide_bvh(packed, gpu);
   bvh_depth_ = wide_bvh_ ? packed.wide_depth : packed.bvh_depth;
+  resolve_kernel_variant(gpu);
 
   // ---- Program ----
   // CLPT_RENDER_SUN: sun code for a scene without a directional light (the sun starts dark).
@@ -139,10 +161,39 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
   spp_per_launch_ = config.samples_per_launch ? config.samples_per_launch : 1;
 }
 
+void Renderer::resolve_kernel_variant(bool gpu) {
+  // Auto: what the benchmarks measured faster on each kind of device (tests/bench/RESULTS.md).
+  PtSchedule schedule = config_.schedule;
+  if (schedule == PtSchedule::Auto) {
+    const char* v = env_choice("CLPT_PT_SCHEDULE", "pixel", "persistent");
+    schedule = v ? (std::strcmp(v, "persistent") == 0 ? PtSchedule::Persistent : PtSchedule::Pixel)
+                 : (gpu ? kGpuSchedule : PtSchedule::Pixel);
+  }
+  persistent_ = schedule == PtSchedule::Persistent;
+  uint32_t groups = config_.groups_per_cu;
+  if (groups == 0) {
+    const char* g = std::getenv("CLPT_PT_GROUPS_PER_CU");
+    groups = g && *g ? static_cast<uint32_t>(std::strtoul(g, nullptr, 10)) : kPersistentGroupsPerCu;
+    if (groups == 0 || groups > 1024) {
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_GROUPS_PER_CU=") + g + ": expected 1…1024");
+    }
+  }
+  const size_t units = std::max<size_t>(1, queue_->device().info.compute_units);
+  persistent_lanes_ = units * groups * kPersistentGroup;
+  TravStack stack = config_.trav_stack;
+  if (stack == TravStack::Auto) {
+    const char* v = env_choice("CLPT_TRAV_STACK", "slot", "tnear");
+    stack = v ? (std::strcmp(v, "tnear") == 0 ? TravStack::TNear : TravStack::Slot)
+              : (gpu ? kGpuTravStack : TravStack::Slot);
+  }
+  tnear_ = stack == TravStack::TNear && !wide_bvh_;
+}
+
 void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
   const std::string source = sources_->preprocess("integrator.cl");
-  const std::string options = build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_);
+  const std::string options =
+      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, persistent_, tnear_);
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;
@@ -188,6 +239,7 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
   params_.sample_begin = sample_begin;
   params_.sample_count = sample_count;
   params_.row_begin = row_begin;
+  params_.row_count = rows;
   cl_command_queue q = queue_->queue();
   // Blocking write: params_ is reused by the next launch.
   check_cl(clEnqueueWriteBuffer(q, params_buf_.get(), CL_TRUE, 0, sizeof(RenderParams), &params_, 0,
@@ -198,6 +250,15 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
                   emitters_.get(), punctual_.get(), env_texels_.get(), env_cdf_.get(),
                   film_sum_.get(), film_count_.get(), nonfinite_.get());
+  if (persistent_) {
+    // A fixed number of lanes (at most one per pixel of the band), 1D; the kernel deals the pixels.
+    const size_t units = size_t(config_.width) * rows;
+    const size_t global = std::min(persistent_lanes_, (units + kPersistentGroup - 1) / kPersistentGroup * kPersistentGroup);
+    const size_t local = kPersistentGroup;
+    check_cl(clEnqueueNDRangeKernel(q, kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+             "clEnqueueNDRangeKernel", "launching the render kernel");
+    return;
+  }
   // On a CPU a fixed work-group shape (the kernel skips the padding): PoCL compiles a kernel per
   // work-group size at its first launch, and letting it choose from the global size made every new
   // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice.
@@ -285,7 +346,7 @@ bool Renderer::render_range(uint32_t begin, uint32_t count, const std::atomic<bo
 
 uint64_t Renderer::settings_hash() const {
   RenderParams p = params_;
-  p.sample_begin = p.sample_count = p.row_begin = 0;  // per launch, not per image
+  p.sample_begin = p.sample_count = p.row_begin = p.row_count = 0;  // per launch, not per image
   uint64_t h = fnv1a(&p, sizeof(p));
   h = fnv1a(&env_hash_, sizeof(env_hash_), h);
   return fnv1a(&features_, sizeof(features_), h);  // the kernel's code (not -Werror)

@@ -323,7 +323,7 @@ typedef struct RenderParams {
   clpt_float emissive_total_power; /* 4 bytes: sum of luminance × area (× sides) of emitters */
   clpt_uint row_begin;         /* 4 bytes: first film row of this launch (launches are tiled) */
   clpt_uint flags;             /* 4 bytes: CLPT_RENDER_* */
-  clpt_uint pad1;              /* 4 bytes */
+  clpt_uint row_count;         /* 4 bytes: film rows of this launch */
   /* ---- Lights (issue #5): environment map, sun cone, punctual lights ---- */
   clpt_float env_cos_rotation; /* 4 bytes: the map is turned by this angle about +Y (see light_env.cl) */
   clpt_float env_sin_rotation; /* 4 bytes */

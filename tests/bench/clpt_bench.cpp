@@ -515,7 +515,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // --only takes a comma-separated list of sections; "options" and "pt" run only when named.
+  // --only takes a comma-separated list of sections; "options", "pt" and "schedule" run only when named.
   auto named = [&](const char* name) { return ("," + o.only + ",").find("," + std::string(name) + ",") != std::string::npos; };
   auto want = [&](const char* name) { return o.only.empty() || named(name); };
 
@@ -825,6 +825,66 @@ int main(int argc, char** argv) {
       std::printf("| %s | wide | %u | %.3f | %.2f |\n", name.c_str(), depth[1], rate[1] / 1e6, rate[1] / rate[0]);
       std::fflush(stdout);
     }
+  }
+
+  if (named("schedule")) {
+    // The render kernel's schedule and traversal stack (host/render/renderer.h: CLPT_PT_SCHEDULE,
+    // CLPT_PT_GROUPS_PER_CU, CLPT_TRAV_STACK, read when a renderer is created): path-tracing
+    // samples/s of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH
+    // everywhere (the t-near stack is the binary traversal's).
+    const bool gpu = di.type == CLPT_DEVICE_GPU;
+    const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
+    section(gpu ? "Kernel schedule: one pixel per work-item vs persistent lanes, 1920x1080, max depth 8, binary BVH"
+                : "Kernel schedule: one pixel per work-item vs persistent lanes, 256x256, max depth 8, binary BVH");
+    const struct {
+      const char* name;
+      const char* schedule;
+      const char* groups;
+      const char* stack;
+    } variants[] = {{"pixel, slot stack", "pixel", "", "slot"},
+                    {"pixel, t-near stack", "pixel", "", "tnear"},
+                    {"persistent 4/CU, slot stack", "persistent", "4", "slot"},
+                    {"persistent 8/CU, slot stack", "persistent", "8", "slot"},
+                    {"persistent 16/CU, slot stack", "persistent", "16", "slot"},
+                    {"persistent 8/CU, t-near stack", "persistent", "8", "tnear"},
+                    {"persistent 16/CU, t-near stack", "persistent", "16", "tnear"}};
+    constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
+    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
+    std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to pixel, slot |\n|---|---|---:|---:|\n");
+    std::vector<std::string> scenes = {""};
+    if (exists(helmet)) scenes.push_back(helmet);
+    if (exists(grid)) scenes.push_back(grid);
+    setenv("CLPT_BVH", "binary", 1);
+    for (const std::string& path : scenes) {
+      clpt_scene s = load(ctx, path);
+      clpt_renderer r[kVariants];
+      double rate[kVariants] = {};
+      for (int v = 0; v < kVariants; ++v) {
+        setenv("CLPT_PT_SCHEDULE", variants[v].schedule, 1);
+        if (*variants[v].groups) setenv("CLPT_PT_GROUPS_PER_CU", variants[v].groups, 1);
+        else unsetenv("CLPT_PT_GROUPS_PER_CU");
+        setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
+        r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
+        if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[v], hdr.c_str());
+      }
+      unsetenv("CLPT_PT_SCHEDULE");
+      unsetenv("CLPT_PT_GROUPS_PER_CU");
+      unsetenv("CLPT_TRAV_STACK");
+      for (int round = 0; round < 3; ++round)
+        for (int v = 0; v < kVariants; ++v) {
+          uint32_t spp = 0;
+          rate[v] = std::max(rate[v], samples_per_second(r[v], w, h, 0.5 * o.seconds, &spp));
+        }
+      const std::string name = path.empty() ? "Cornell box (built in)"
+                                            : path.substr(path.find_last_of('/') + 1) + (exists(hdr) ? " + courtyard.hdr" : "");
+      for (int v = 0; v < kVariants; ++v) {
+        std::printf("| %s | %s | %.3f | %.2f |\n", name.c_str(), variants[v].name, rate[v] / 1e6, rate[v] / rate[0]);
+        clpt_renderer_release(r[v]);
+      }
+      clpt_scene_release(s);
+      std::fflush(stdout);
+    }
+    unsetenv("CLPT_BVH");
   }
 
   if (want("env")) env_section(ctx, dev, o.shared);

@@ -25,6 +25,8 @@
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
+#   schedule clpt_bench --only schedule on NVIDIA: the path tracer's schedule (one pixel per work-item
+#           vs persistent lanes with path regeneration) and traversal stack (slot vs t-near), 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8)
@@ -104,6 +106,12 @@ for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
     > "$out/logs/bench-pt-$bvh.md" 2>&1
   note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
 done
+fi
+# The path tracer's kernel schedule and traversal stack (issue #3), NVIDIA only.
+if want schedule; then
+  timeout 240 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only schedule \
+    > "$out/logs/bench-schedule.md" 2>&1
+  note ""; note "### clpt_bench --device nvidia --only schedule (exit $?)"; cat "$out/logs/bench-schedule.md" >> "$summary"
 fi
 # The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
 if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then

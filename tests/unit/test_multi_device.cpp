@@ -4,8 +4,10 @@
 // loses no sample; split-and-merge through partial files is bit-identical to the whole.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -162,6 +164,87 @@ TEST(Renderer, RowBandsGiveTheSameFilm) {
   const Film fa = read(a), fb = read(b);
   EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
   EXPECT_EQ(fa.counts, fb.counts);
+}
+
+// The persistent schedule (lanes dealing out pixels, path regeneration: kernels/integrator.cl)
+// computes the same samples and adds them in the same order per pixel as one work-item per pixel:
+// the films are equal bit for bit, with fewer lanes than pixels (each lane takes several), several
+// samples per launch, and in row bands (the band's pixels only).
+TEST(Renderer, PersistentScheduleGivesTheSameFilm) {
+  REQUIRE_SETUP();
+  TestSetup& s = setup();
+  constexpr uint32_t kSpp = 6;
+  const std::atomic<bool> kNeverCancel{false};
+  clpt::RendererConfig pixel = config(3);
+  pixel.schedule = clpt::PtSchedule::Pixel;
+  Renderer a(s.device, *s.sources, s.scene, s.packed, pixel);
+  a.render(kSpp, kNeverCancel);
+  ASSERT_FALSE(a.persistent());
+  clpt::RendererConfig persistent = config(3);
+  persistent.schedule = clpt::PtSchedule::Persistent;
+  persistent.groups_per_cu = 1;  // lanes = 64 per compute unit: fewer than the 32² pixels on a CPU
+  Renderer b(s.device, *s.sources, s.scene, s.packed, persistent);
+  ASSERT_TRUE(b.persistent());
+  EXPECT_NE(b.stats().build_options.find("-DCLPT_PT_PERSISTENT"), std::string::npos);
+  b.render(kSpp, kNeverCancel);
+  clpt::RendererConfig banded = persistent;
+  banded.samples_per_launch = 0;
+  banded.target_launch_seconds = 1e-9;  // one row a launch after the second pass
+  Renderer c(s.device, *s.sources, s.scene, s.packed, banded);
+  c.render(kSpp, kNeverCancel);
+  EXPECT_GT(c.stats().launches, uint64_t(kSpp));
+  // c adds one sample a launch: its baseline is the pixel schedule at one sample a launch.
+  clpt::RendererConfig pixel1 = config(1);
+  pixel1.schedule = clpt::PtSchedule::Pixel;
+  Renderer a1(s.device, *s.sources, s.scene, s.packed, pixel1);
+  a1.render(kSpp, kNeverCancel);
+  const Film fa = read(a), fb = read(b), fc = read(c), fa1 = read(a1);
+  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
+  EXPECT_EQ(fa.counts, fb.counts);
+  EXPECT_EQ(0, std::memcmp(fa1.sums.data(), fc.sums.data(), fa1.sums.size() * sizeof(float)));
+  EXPECT_EQ(fa1.counts, fc.counts);
+  EXPECT_EQ(a.stats().nonfinite_samples + b.stats().nonfinite_samples + c.stats().nonfinite_samples, 0u);
+}
+
+// The t-near stack (binary BVH: kernels/intersect.cl, CLPT_TRAV_STACK_TNEAR) finds the same closest
+// hits but for exact ties in t between triangles (a quad's diagonal), where the other triangle of
+// the same flat, same-material quad may win: the films agree to float rounding in every pixel.
+TEST(Renderer, TNearStackGivesTheSameFilm) {
+  REQUIRE_SETUP();
+  TestSetup& s = setup();
+  clpt::PackedScene binary = s.packed;
+  binary.bvh_layout = clpt::BvhLayout::Binary;
+  constexpr uint32_t kSpp = 4;
+  const std::atomic<bool> kNeverCancel{false};
+  clpt::RendererConfig slot = config(2);
+  slot.trav_stack = clpt::TravStack::Slot;
+  Renderer a(s.device, *s.sources, s.scene, binary, slot);
+  a.render(kSpp, kNeverCancel);
+  ASSERT_FALSE(a.tnear_stack());
+  clpt::RendererConfig tnear = config(2);
+  tnear.trav_stack = clpt::TravStack::TNear;
+  Renderer b(s.device, *s.sources, s.scene, binary, tnear);
+  ASSERT_TRUE(b.tnear_stack());
+  EXPECT_NE(b.stats().build_options.find("-DCLPT_TRAV_STACK_TNEAR"), std::string::npos);
+  b.render(kSpp, kNeverCancel);
+  const Film fa = read(a), fb = read(b);
+  EXPECT_EQ(fa.counts, fb.counts);
+  size_t differ = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < fa.sums.size(); ++i) {
+    const double d = std::fabs(double(fa.sums[i]) - fb.sums[i]) / (std::fabs(double(fa.sums[i])) + 1e-6);
+    differ += fa.sums[i] != fb.sums[i];
+    worst = std::max(worst, d);
+  }
+  std::printf("  %zu of %zu film values differ, largest relative difference %.2e\n", differ, fa.sums.size(), worst);
+  EXPECT_LT(worst, 1e-4);
+  // With the wide BVH the option is ignored (its traversal has no such stack).
+  clpt::PackedScene wide = s.packed;
+  wide.bvh_layout = clpt::BvhLayout::Wide;
+  if (!wide.wide_nodes.empty()) {
+    Renderer c(s.device, *s.sources, s.scene, wide, tnear);
+    EXPECT_FALSE(c.tnear_stack());
+  }
 }
 
 TEST(MultiDevice, MergedFilmEqualsOneDeviceFilm) {
