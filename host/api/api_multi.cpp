@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,6 +61,54 @@ std::string scene_hash(const clpt::PackedScene& p) {
   return hex64(s.h);
 }
 
+// OpenCL sub-devices made for one renderer, released when it is gone.
+struct SubDevices {
+  std::vector<cl_device_id> ids;
+  ~SubDevices() {
+    for (cl_device_id d : ids) clReleaseDevice(d);
+  }
+};
+
+// A GPU's driver needs a host thread to launch its kernels: with GPUs and a CPU device together,
+// the CPU device gets a sub-device of all its compute units but one per GPU, else its work-items
+// (one thread per core) starve that thread and the GPU idles between launches (measured: H100 +
+// PoCL on 16 cores rendered less than the H100 alone, the GPU busy 87 % of the time).
+// CLPT_MULTI_CPU_RESERVE=N leaves N compute units instead (0: the whole CPU device), with or
+// without GPUs.
+void reserve_cores_for_gpus(std::vector<clpt::DeviceEntry>* devices, std::vector<std::string>* names,
+                            SubDevices* held) {
+  const auto gpus = std::count_if(devices->begin(), devices->end(),
+                                  [](const clpt::DeviceEntry& d) { return d.info.type == CLPT_DEVICE_GPU; });
+  uint32_t reserve = static_cast<uint32_t>(gpus);
+  if (const char* v = std::getenv("CLPT_MULTI_CPU_RESERVE"); v && *v) {
+    char* end = nullptr;
+    const unsigned long n = std::strtoul(v, &end, 10);
+    CLPT_REQUIRE(end && *end == 0 && n <= 1024, std::string("CLPT_MULTI_CPU_RESERVE=") + v + ": expected 0…1024");
+    reserve = static_cast<uint32_t>(n);
+  }
+  if (reserve == 0) return;
+  for (size_t i = 0; i < devices->size(); ++i) {
+    clpt::DeviceEntry& d = (*devices)[i];
+    if (d.info.type != CLPT_DEVICE_CPU || d.info.compute_units <= reserve) continue;
+    const cl_device_partition_property props[] = {CL_DEVICE_PARTITION_EQUALLY,
+                                                  cl_device_partition_property(d.info.compute_units - reserve), 0};
+    cl_device_id sub = nullptr;
+    cl_uint n = 0;
+    // A sub-device of compute_units − reserve units (EQUALLY makes as many of that size as fit,
+    // several only when reserve ≥ units / 2: the first is kept).
+    if (clCreateSubDevices(d.device, props, 0, nullptr, &n) != CL_SUCCESS || n == 0) continue;
+    std::vector<cl_device_id> subs(n);
+    if (clCreateSubDevices(d.device, props, n, subs.data(), nullptr) != CL_SUCCESS) continue;
+    sub = subs[0];
+    for (cl_uint k = 1; k < n; ++k) clReleaseDevice(subs[k]);
+    held->ids.push_back(sub);
+    const uint32_t all = d.info.compute_units;
+    d.device = sub;
+    d.info.compute_units = all - reserve;
+    (*names)[i] += ", " + std::to_string(all - reserve) + " of " + std::to_string(all) + " compute units";
+  }
+}
+
 bool ends_with(std::string s, const std::string& tail) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
@@ -91,8 +140,11 @@ clpt_status clpt_renderer_create_multi(clpt_context ctx, clpt_scene scene, const
       names.push_back("device " + std::to_string(index) + (again ? " #" + std::to_string(again + 1) : "") +
                       " (" + ctx->devices[index].info.name + ")");
     }
+    auto held = std::make_shared<SubDevices>();
+    if (count > 1) reserve_cores_for_gpus(&devices, &names, held.get());
     const clpt::RendererConfig cfg = clpt_api::renderer_config(ctx, settings);
     auto r = std::make_unique<clpt_renderer_t>();
+    r->devices_held = held;
     r->renderer = std::make_unique<clpt::MultiRenderer>(devices, *ctx->sources, scene->scene,
                                                         scene->packed, cfg, names);
     clpt_api::init_renderer_handle(*r, ctx, scene);

@@ -32,6 +32,9 @@ struct clpt_scene_t {
 };
 
 struct clpt_renderer_t {
+  // What the renderer's devices need to outlive it (sub-devices made for it: api_multi.cpp).
+  // Declared first, so destroyed after the renderer.
+  std::shared_ptr<void> devices_held;
   std::unique_ptr<clpt::Renderer> renderer;  // a clpt::MultiRenderer for clpt_renderer_create_multi
   std::atomic<bool> cancel{false};
   std::string last_error;

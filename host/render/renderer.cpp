@@ -31,7 +31,7 @@ constexpr size_t kPersistentGroup = 64;
 constexpr uint32_t kPersistentGroupsPerCu = 8;
 // The GPU defaults (Auto), from the H100 measurements in tests/bench/RESULTS.md.
 constexpr PtSchedule kGpuSchedule = PtSchedule::Pixel;
-constexpr TravStack kGpuTravStack = TravStack::Slot;
+constexpr TravStack kGpuTravStack = TravStack::TNear;
 
 // An environment variable's value if it is one of `a`, `b` (else nullptr; unset: nullptr).
 const char* env_choice(const char* name, const char* a, const char* b) {

@@ -29,7 +29,9 @@
 #           vs persistent lanes with path regeneration) and traversal stack (slot vs t-near), 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
-#   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8)
+#   hostile the hostile-ray stress tests on NVIDIA, failures in full
+#   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
+#           CLPT_GPU_STRESS_TIMEOUT, default 420 s)
 set -uo pipefail
 debs=$(realpath "${1:?DEBS_DIR}")
 shared=$(realpath "${2:?SHARED_DIR}")
@@ -149,13 +151,21 @@ if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
     note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
+# The hostile-ray tests alone on NVIDIA, their failures in full (the summary has no room for the
+# whole ctest log).
+if want hostile; then
+  CLPT_TEST_DEVICE=nvidia timeout 120 "$build/tests/stress/test_stress" --gtest_filter='HostileRays.*' > "$out/logs/hostile.log" 2>&1
+  note ""; note "### HostileRays.* on NVIDIA (exit $?)"
+  note '```'; grep -E -A8 'Failure|^\[  (PASSED|FAILED|  OK) ' "$out/logs/hostile.log" | head -80 >> "$summary"; note '```'
+fi
 # The stress suite's long run on NVIDIA (issue #7): paths, NaN/Inf, leaks, self-hits.
 if want stress; then
   t0=$(date +%s)
   CLPT_STRESS_LONG=1 CLPT_STRESS_LONG_FACTOR=${CLPT_GPU_STRESS_FACTOR:-8} CLPT_TEST_DEVICE=nvidia \
-    timeout 420 "$build/tests/stress/test_stress" > "$out/logs/stress-long.log" 2>&1
+    timeout "${CLPT_GPU_STRESS_TIMEOUT:-420}" "$build/tests/stress/test_stress" > "$out/logs/stress-long.log" 2>&1
   note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $?, $(( $(date +%s) - t0 )) s)"
   note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
+  tail -c 300000 "$out/logs/stress-long.log" > "$out/stress-long.log"
 fi
 # The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
 tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"

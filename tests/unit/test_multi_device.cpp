@@ -422,6 +422,45 @@ TEST(MultiDevice, CApiHandle) {
   clpt_scene_release(scene);
 }
 
+// With GPUs, a CPU device of a multi-device renderer leaves a compute unit per GPU to the GPUs'
+// drivers (api_multi.cpp); CLPT_MULTI_CPU_RESERVE sets how many. Here (no GPU needed) it is set to
+// 1: each CPU entry becomes a sub-device of all units but one, named so, and renders.
+TEST(MultiDevice, CpuReserveMakesASubDevice) {
+  CLPT_REQUIRE_API_DEVICE();
+  clpt_context ctx = clpt_test::api_fixture().ctx;
+  clpt_device_info di{};
+  ASSERT_EQ(clpt_device_get_info(ctx, clpt_test::api_fixture().device, &di), CLPT_OK);
+  if (di.type != CLPT_DEVICE_CPU || di.compute_units < 2) GTEST_SKIP() << "needs a CPU device of 2+ compute units";
+  const uint32_t dev[2] = {uint32_t(clpt_test::api_fixture().device), uint32_t(clpt_test::api_fixture().device)};
+  clpt_scene scene = nullptr;
+  ASSERT_EQ(clpt_scene_load_default(ctx, &scene), CLPT_OK);
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = rs.height = kSize;
+  clpt_renderer r = nullptr;
+  setenv("CLPT_MULTI_CPU_RESERVE", "1", 1);
+  const clpt_status st = clpt_renderer_create_multi(ctx, scene, dev, 2, &rs, &r);
+  unsetenv("CLPT_MULTI_CPU_RESERVE");
+  ASSERT_EQ(st, CLPT_OK) << clpt_context_last_error(ctx);
+  ASSERT_EQ(clpt_renderer_render(r, 4), CLPT_OK) << clpt_renderer_last_error(r);
+  const std::string part = std::to_string(di.compute_units - 1) + " of " + std::to_string(di.compute_units) + " compute units";
+  for (uint32_t d = 0; d < 2; ++d) {
+    clpt_device_stats ds;
+    ASSERT_EQ(clpt_renderer_get_device_stats(r, d, &ds), CLPT_OK);
+    EXPECT_NE(std::string(ds.name).find(part), std::string::npos) << ds.name;
+    EXPECT_EQ(ds.failed, 0);
+  }
+  uint32_t spp = 0;
+  clpt_renderer_sample_count(r, &spp);
+  EXPECT_EQ(spp, 4u);
+  clpt_renderer_release(r);
+  setenv("CLPT_MULTI_CPU_RESERVE", "x", 1);
+  EXPECT_EQ(clpt_renderer_create_multi(ctx, scene, dev, 2, &rs, &r), CLPT_ERROR_INVALID_ARGUMENT);
+  unsetenv("CLPT_MULTI_CPU_RESERVE");
+  EXPECT_NE(std::string(clpt_context_last_error(ctx)).find("CLPT_MULTI_CPU_RESERVE"), std::string::npos);
+  clpt_scene_release(scene);
+}
+
 // ---- Partial files ----
 
 struct Parts {
