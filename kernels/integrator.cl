@@ -233,7 +233,8 @@ bool path_bounce(PathState* st, __constant const RenderParams* params, __global 
     const float omc = params->sun_one_minus_cos;
     const float3 axis = xyz(params->sun_direction);
     float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
-    if (dot(ng, wi) > 0.0f) {
+    /* A dark sun (the viewer's "Add a sun" before it is turned up) traces no shadow ray. */
+    if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
       float pdf_bsdf;
       float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
       if (max_component(f_cos) > 0.0f) {

@@ -529,7 +529,11 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
         float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
         tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
         const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
-        tf = fmin(tf, (float8)(tb));
+        /* Not fmin: tf is NaN where a zero direction component puts the box behind the origin
+         * (-inf + inf from the slack), and must stay NaN so that the box is culled, as clpt_box's
+         * `tb < tf ? tb : tf` keeps it. fmin would drop it for tb and visit every such box: rays
+         * along an axis (a sun at the zenith) cost 100x more on PoCL before this. */
+        tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
         const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
                         convert_int8(as_uchar8(w1.zw) != (uchar8)(0));
         int lane[8];

@@ -214,8 +214,22 @@ void MultiRenderer::work(size_t index, Deal& deal, const std::atomic<bool>& canc
           ++live;
         }
       const double share = own > 0.0 && all > 0.0 ? own / all : 1.0 / double(std::max<size_t>(live, 1));
-      const double fair = std::ceil(double(deal.left()) * share);
-      want = static_cast<uint32_t>(std::clamp(fair, 1.0, double(want)));
+      const double fair = double(deal.left()) * share;
+      // A device that a faster one outpaces takes only batches it finishes before all devices
+      // together would finish what is left (fair ≥ its batch): else the call would end waiting for
+      // its last batch while the faster devices idle (measured: an H100 next to PoCL idled 13–37 %
+      // of a --time render). It leaves the rest to them; the fastest device always takes, so the
+      // pool empties (and render() starts another round if every device stopped at once).
+      bool outpaced = false;
+      if (own > 0.0)
+        for (const auto& d : devices_)
+          if (d.get() != &dev && !d->down.load() && d->rate.load() > own) outpaced = true;
+      if (outpaced) {
+        if (fair < 1.0) return;
+        want = static_cast<uint32_t>(std::clamp(std::floor(fair), 1.0, double(want)));
+      } else {
+        want = static_cast<uint32_t>(std::clamp(std::ceil(fair), 1.0, double(want)));
+      }
     }
     Range r;
     if (!deal.take(want, !cancel.load(), &r)) return;

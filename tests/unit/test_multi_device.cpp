@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -318,6 +320,33 @@ TEST(MultiDevice, FailedDeviceLosesNoSamples) {
   ASSERT_TRUE(m->render(8, cancel));
   EXPECT_EQ(m->sample_count(), 32u);
   EXPECT_EQ(m->share(1).samples, 4u);
+}
+
+// A slow device next to a fast one (device 1 waits 200 ms before each batch; device 0 renders a
+// sample of this film in milliseconds) takes only batches it finishes before the two together would
+// finish what is left (multi_renderer.cpp, MultiRenderer::work): once both rates are known, a call of
+// 4 samples is the fast device's alone, where the previous rule gave the slow one a sample of every
+// call and each call waited 200 ms for it. No sample may be lost or doubled by that: the film equals
+// the one-device film of the same indices.
+TEST(MultiDevice, SlowDeviceLeavesTheEndToTheFastOne) {
+  REQUIRE_SETUP();
+  auto m = make_multi(0);
+  m->set_fault_hook([](size_t device, uint64_t, bool after) {
+    if (device == 1 && !after) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  });
+  std::atomic<bool> cancel{false};
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int call = 0; call < 6; ++call) ASSERT_TRUE(m->render(4, cancel));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& s0 = m->share(0);
+  const auto& s1 = m->share(1);
+  EXPECT_FALSE(s0.failed || s1.failed);
+  EXPECT_EQ(s0.samples + s1.samples, 24u);
+  EXPECT_LE(s1.batches, 2u) << "the slow device kept taking batches it could not finish in time";
+  std::printf("  fast device: %llu samples, busy %.3f s; slow device: %llu samples in %llu batches; wall %.3f s\n",
+              (unsigned long long)s0.samples, s0.busy_seconds, (unsigned long long)s1.samples,
+              (unsigned long long)s1.batches, wall);
+  expect_same_samples(read(*m), single_film(0, 24), 24);
 }
 
 TEST(MultiDevice, FailureAfterLaunchDiscardsThatFilm) {

@@ -42,6 +42,12 @@ std::vector<RayRecord> random_rays(const clpt::Scene& s, size_t n, uint32_t seed
     } else {
       d = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) * 2.0f - 1.0f);
     }
+    if (i % 10 == 5) {
+      // Along a coordinate axis (±inf reciprocals: a sun at the zenith, an orthographic camera).
+      glm::vec3 a(0.0f);
+      a[int(rng() % 3u)] = (rng() & 1u) ? 1.0f : -1.0f;
+      d = a;
+    }
     float tmax = (i % 7 == 3) ? 0.5f * glm::length(ext) : INFINITY;  // some bounded rays
     rays.push_back(RayRecord{clpt_float4{o.x, o.y, o.z, 0.0f}, clpt_float4{d.x, d.y, d.z, tmax}});
   }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -315,3 +316,52 @@ TEST(WideBvh, WatertightAtSharedVerticesOfAClosedSphere) {
 }
 
 }  // namespace
+
+// Rays along a coordinate axis (a sun at the zenith, an orthographic camera looking straight down)
+// have ±inf reciprocals: they must cost about what any other ray costs, in the wide traversal as
+// in the binary one (counted work: nodes + triangles visited).
+TEST(WideBvh, AxisAlignedRaysCostWhatOtherRaysCost) {
+  Built b = build(soup(20000, 5));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const glm::vec3 dirs[] = {{0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {0, 0, -1}, {0, 0.6f, 0.8f}};
+  const glm::vec3 tilted = glm::normalize(glm::vec3(0.05f, 1.0f, 0.03f));
+  for (bool any : {true, false}) {
+    clpt::TraversalStats ref_w, ref_b;
+    const int n = 2000;
+    for (int i = 0; i < n; ++i) {
+      HostRay r;
+      r.origin = glm::vec3(u(rng), u(rng), u(rng));
+      r.direction = tilted;
+      if (any) {
+        clpt::intersect_any_wide(b.wide, b.tris, r, &ref_w);
+        clpt::intersect_any(b.bvh, b.tris, r, &ref_b);
+      } else {
+        clpt::intersect_closest_wide(b.wide, b.tris, r, &ref_w);
+        clpt::intersect_closest(b.bvh, b.tris, r, &ref_b);
+      }
+    }
+    for (const glm::vec3& d : dirs) {
+      clpt::TraversalStats w, bin;
+      for (int i = 0; i < n; ++i) {
+        HostRay r;
+        r.origin = glm::vec3(u(rng), u(rng), u(rng));
+        r.direction = d;
+        if (any) {
+          const bool hw = clpt::intersect_any_wide(b.wide, b.tris, r, &w);
+          EXPECT_EQ(hw, clpt::intersect_any(b.bvh, b.tris, r, &bin));
+        } else {
+          const HostHit hw = clpt::intersect_closest_wide(b.wide, b.tris, r, &w);
+          const HostHit hb = clpt::intersect_closest(b.bvh, b.tris, r, &bin);
+          EXPECT_EQ(hw.t, hb.t);
+        }
+      }
+      const double cost_w = double(w.nodes + w.triangles) / double(ref_w.nodes + ref_w.triangles);
+      const double cost_b = double(bin.nodes + bin.triangles) / double(ref_b.nodes + ref_b.triangles);
+      std::printf("  %s, direction (%g, %g, %g): work / tilted ray's: wide %.2f, binary %.2f\n",
+                  any ? "any hit" : "closest hit", d.x, d.y, d.z, cost_w, cost_b);
+      EXPECT_LT(cost_w, 2.5) << "wide, direction (" << d.x << ", " << d.y << ", " << d.z << ")";
+      EXPECT_LT(cost_b, 2.5) << "binary, direction (" << d.x << ", " << d.y << ", " << d.z << ")";
+    }
+  }
+}
