@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <random>
 
 #include "stress_util.h"
@@ -146,9 +147,14 @@ double work(const stress::TraceScene& sc, const std::vector<RayRecord>& rays, bo
 
 // Hit or miss alike, and the same t up to a few ulps: the kernel is built like the renderer's,
 // without -cl-fp32-correctly-rounded-divide-sqrt, and NVIDIA's default division is not exact.
+// Plus two ulps of the subnormal spacing (2^-149): rays of huge directions (×1e38) have t of
+// ~1e-38 and below, where a float's precision is absolute and an ulp of the division before the
+// final ×2^-64 (intersect.cl, clpt_reorigin) rounds to more than 1e-5 of t (on NVIDIA, 1 of 1260
+// such hits before this margin).
 bool same_hit(const HitRecord& d, const clpt::HostHit& h) {
   if ((d.triangle == CLPT_INVALID_INDEX) != (h.triangle == CLPT_INVALID_INDEX)) return false;
-  return d.triangle == CLPT_INVALID_INDEX || std::fabs(d.t - h.t) <= 1e-5f * std::fabs(h.t);
+  return d.triangle == CLPT_INVALID_INDEX ||
+         std::fabs(d.t - h.t) <= 1e-5f * std::fabs(h.t) + 2.0f * std::numeric_limits<float>::denorm_min();
 }
 
 TEST(HostileRays, TerminateWithTheRightAnswer) {
@@ -190,7 +196,9 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
       if (i % host_stride) continue;
       clpt::HostHit h = clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rays[i]));
       stress::totals().host_rays += 1;
-      mismatch += !same_hit(hits[i], h);
+      if (!same_hit(hits[i], h) && ++mismatch <= 4)
+        std::printf("  %s, ray %zu: device t %.9g (triangle %u), host t %.9g (triangle %u)\n", c.name.c_str(), i,
+                    double(hits[i].t), hits[i].triangle, double(h.t), h.triangle);
     }
     if (c.invalid) {
       EXPECT_EQ(hit, 0u) << c.name;
