@@ -110,7 +110,18 @@ typedef struct Hit {
   float t;
   float u, v;    /* barycentrics of v1 and v2 */
   uint triangle; /* index into the triangle arrays (leaf order), CLPT_INVALID_INDEX if none */
+#ifdef CLPT_TRAV_COUNT
+  uint work;     /* nodes visited + triangles tested, counted as the host twin's TraversalStats */
+#endif
 } Hit;
+
+/* CLPT_TRAV_COUNT (tests only): the traversal counts its work into Hit::work, so a test can check
+ * that the device culls exactly as the host twin does (not only that it finds the same hits). */
+#ifdef CLPT_TRAV_COUNT
+#define CLPT_COUNT_WORK(h, n) ((h)->work += (n))
+#else
+#define CLPT_COUNT_WORK(h, n) ((void)0)
+#endif
 
 /* Per-ray constants of the watertight test (Woop, Benthin & Wald 2013) and of the box test. */
 typedef struct RayPre {
@@ -341,6 +352,7 @@ bool clpt_reorigin(__global const ClptNode* nodes, Ray* ray, float* shift, float
 /* Intersects triangles [first, first + count); true when an any-hit query may stop. */
 bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, uint count, bool any,
                Hit* hit, bool* found CLPT_LEAF_FILTER_PARAM) {
+  CLPT_COUNT_WORK(hit, count);
   for (uint i = first; i < first + count; ++i) {
     const TriangleGeom tri = tris[i];
 #ifdef CLPT_HIT_FILTER
@@ -378,6 +390,7 @@ bool clpt_traverse_from(__global const BvhNode* nodes, __global const TriangleGe
   uint node = 0u;
   for (;;) {
     /* ---- Inner node: both boxes, nearer first ---- */
+    CLPT_COUNT_WORK(hit, 1u);
     __global const float4* n4 = (__global const float4*)(nodes + node);
     const float4 lo0 = n4[0], hi0 = n4[1], lo1 = n4[2], hi1 = n4[3];
     float t0 = 0.0f, t1 = 0.0f;
@@ -486,6 +499,7 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
       /* Never overflows for a stack of ≥ depth entries; if it did, dropping the group (missed
        * subtrees) is better than writing past the array. */
       if (g_hits != 0u && sp < (uint)CLPT_BVH_STACK_SIZE) stack[sp++] = (uint2)(g_base, g_hits | g_imask << 8);
+      CLPT_COUNT_WORK(hit, 1u);
       __global const uint4* n4 = (__global const uint4*)(nodes + node);
       const uint4 w0 = n4[0], w1 = n4[1], w2 = n4[2], w3 = n4[3], w4 = n4[4];
       const float3 p = (float3)(as_float(w0.x), as_float(w0.y), as_float(w0.z));
@@ -574,6 +588,9 @@ bool clpt_traverse(__global const ClptNode* nodes, __global const TriangleGeom* 
   hit->u = 0.0f;
   hit->v = 0.0f;
   hit->triangle = CLPT_INVALID_INDEX;
+#ifdef CLPT_TRAV_COUNT
+  hit->work = 0u;
+#endif
   if (!clpt_ray_valid(ray)) return false;
   Ray moved = *ray;
   float shift, scale;

@@ -38,3 +38,17 @@ __kernel void trace_any(__global const ClptNode* nodes, __global const TriangleG
   const Ray ray = clpt_ray_from_record(rays[i]);
   occluded[i] = intersect_any(nodes, tris, &ray) ? 1u : 0u;
 }
+
+#ifdef CLPT_TRAV_COUNT
+/* The work of each ray's closest-hit and any-hit traversal (CLPT_TRAV_COUNT in intersect.cl). */
+__kernel void trace_work(__global const ClptNode* nodes, __global const TriangleGeom* tris,
+                         __global const RayRecord* rays, __global uint2* work, uint count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  const Ray ray = clpt_ray_from_record(rays[i]);
+  Hit closest, any;
+  clpt_traverse(nodes, tris, &ray, &closest, false);
+  clpt_traverse(nodes, tris, &ray, &any, true);
+  work[i] = (uint2)(closest.work, any.work);
+}
+#endif

@@ -3,10 +3,12 @@
 // up to exact ties between triangles at the same t), any-hit agreeing, on generated meshes and on
 // the shared scenes when present.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 
 #include "bvh/bvh.h"
+#include "bvh/wide_bvh.h"
 #include "gltf_builder.h"
 #include "scene/pack.h"
 #include "scene/scene.h"
@@ -142,6 +144,59 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false) 
   }
   EXPECT_EQ(mismatches, 0u);
   EXPECT_LT(ties, n / 100) << "exact ties should be rare";
+
+  // The same culling, not only the same hits: each ray's work (nodes visited + triangles tested)
+  // on the device equals the host twin's. A box test that keeps a box the host culls finds the same
+  // hits and costs more, which only this catches (the wide BVH's NaN far distance behind a zero
+  // direction component, fixed in intersect.cl, visited most of the tree for axis-aligned rays).
+  {
+    cl_program counted = clpt_test::build_test_program(
+        q, "tests/traverse_test.cl",
+        "-cl-fp32-correctly-rounded-divide-sqrt -DCLPT_TRAV_COUNT -DCLPT_BVH_STACK_SIZE=" + std::to_string(depth + 1) +
+            (wide ? " -DCLPT_BVH_WIDE" : ""));
+    cl_kernel kw = clCreateKernel(counted, "trace_work", &err);
+    ASSERT_EQ(err, CL_SUCCESS);
+    clpt::DeviceBuffer wb(q.context(), CL_MEM_WRITE_ONLY, n * sizeof(cl_uint2), nullptr, "work");
+    clpt::set_kernel_args(kw, "trace_work", nodes.get(), tris.get(), rb.get(), wb.get(), count);
+    ASSERT_EQ(clEnqueueNDRangeKernel(q.queue(), kw, 1, nullptr, &n, nullptr, 0, nullptr, nullptr), CL_SUCCESS);
+    std::vector<cl_uint2> work(n);
+    ASSERT_EQ(clEnqueueReadBuffer(q.queue(), wb.get(), CL_TRUE, 0, n * sizeof(cl_uint2), work.data(), 0, nullptr, nullptr),
+              CL_SUCCESS);
+    clReleaseKernel(kw);
+    clReleaseProgram(counted);
+    clpt::WideBvh host_wide;
+    host_wide.nodes = packed.wide_nodes;
+    host_wide.depth = packed.wide_depth;
+    size_t differ = 0;
+    uint64_t device_total = 0, host_total = 0;
+    for (size_t i = 0; i < n; ++i) {
+      clpt::HostRay r;
+      r.origin = glm::vec3(rays[i].origin.x, rays[i].origin.y, rays[i].origin.z);
+      r.direction = glm::vec3(rays[i].direction.x, rays[i].direction.y, rays[i].direction.z);
+      r.tmin = rays[i].origin.w;
+      r.tmax = rays[i].direction.w;
+      clpt::TraversalStats sc, sa;
+      if (wide) {
+        clpt::intersect_closest_wide(host_wide, packed.triangles, r, &sc);
+        clpt::intersect_any_wide(host_wide, packed.triangles, r, &sa);
+      } else {
+        clpt::intersect_closest(host_bvh, packed.triangles, r, &sc);
+        clpt::intersect_any(host_bvh, packed.triangles, r, &sa);
+      }
+      const uint64_t hc = sc.nodes + sc.triangles, ha = sa.nodes + sa.triangles;
+      device_total += uint64_t(work[i].s[0]) + work[i].s[1];
+      host_total += hc + ha;
+      if (work[i].s[0] != hc || work[i].s[1] != ha) {
+        if (++differ <= 5)
+          ADD_FAILURE() << "ray " << i << " (direction " << r.direction.x << ", " << r.direction.y << ", "
+                        << r.direction.z << "): device work closest " << work[i].s[0] << " any " << work[i].s[1]
+                        << ", host " << hc << " / " << ha;
+      }
+    }
+    EXPECT_EQ(differ, 0u) << "rays whose device traversal work differs from the host twin's";
+    std::printf("work (nodes + triangles, closest + any) per ray: device %.1f, host %.1f\n",
+                double(device_total) / double(n), double(host_total) / double(n));
+  }
   EXPECT_GT(hit_count, n / 3) << "the ray set should hit the geometry often";
   std::printf("%zu rays, %zu hits, %zu exact ties, %s BVH depth %u\n", n, hit_count, ties, wide ? "wide" : "binary",
               depth);
