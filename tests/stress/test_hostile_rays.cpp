@@ -188,7 +188,7 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
     double tc = 0, ta = 0;
     std::vector<HitRecord> hits = dev->closest(rays, &tc, reps);
     std::vector<uint32_t> any = dev->any(rays, &ta, reps);
-    size_t hit = 0, mismatch = 0;
+    size_t hit = 0, mismatch = 0, subnormal = 0;  // subnormal: host-checked hits with |t| < FLT_MIN
     const size_t host_stride = (stress::long_mode() ? 16 * stress::long_factor() : 1) * (c.invalid ? 1 : 8);
     for (size_t i = 0; i < rays.size(); ++i) {
       hit += hits[i].triangle != CLPT_INVALID_INDEX;
@@ -196,10 +196,12 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
       if (i % host_stride) continue;
       clpt::HostHit h = clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rays[i]));
       stress::totals().host_rays += 1;
+      subnormal += h.triangle != CLPT_INVALID_INDEX && std::fabs(h.t) < FLT_MIN;
       if (!same_hit(hits[i], h) && ++mismatch <= 4)
         std::printf("  %s, ray %zu: device t %.9g (triangle %u), host t %.9g (triangle %u)\n", c.name.c_str(), i,
                     double(hits[i].t), hits[i].triangle, double(h.t), h.triangle);
     }
+    if (subnormal) std::printf("  %s: %zu host-checked hits have a subnormal t\n", c.name.c_str(), subnormal);
     if (c.invalid) {
       EXPECT_EQ(hit, 0u) << c.name;
     } else {
