@@ -29,6 +29,7 @@
 #           vs persistent lanes with path regeneration) and traversal stack (slot vs t-near), 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
+#   ab      CLPT_GPU_AB_KERNELS (another commit's kernels/ folder) against this tree's, same host
 #   hostile the hostile-ray stress tests on NVIDIA, failures in full
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
 #           CLPT_GPU_STRESS_TIMEOUT, default 420 s)
@@ -149,6 +150,17 @@ if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
     timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
       --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
     note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
+  done
+fi
+# A/B of two kernel trees on NVIDIA in one run (CLPT_GPU_AB_KERNELS: another commit's kernels/
+# folder, e.g. from `git archive OLD kernels`): DamagedHelmet + courtyard at 1080p, depth 8, 4 s
+# each, alternating twice, through CLPT_KERNEL_DIR (the host is this tree's).
+if want ab && [ -n "${CLPT_GPU_AB_KERNELS:-}" ]; then
+  note ""; note "### Kernel A/B on NVIDIA: A = $CLPT_GPU_AB_KERNELS, B = this tree's kernels/"
+  for k in "$CLPT_GPU_AB_KERNELS" "$src/kernels" "$CLPT_GPU_AB_KERNELS" "$src/kernels"; do
+    CLPT_KERNEL_DIR=$k timeout 40 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
+      --height 1080 --max-depth 8 --spp 100000 --time 4 -o "$out/logs/ab.exr" > "$out/logs/ab.log" 2>&1
+    note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
   done
 fi
 # The hostile-ray tests alone on NVIDIA, their failures in full (the summary has no room for the
