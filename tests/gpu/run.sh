@@ -128,7 +128,7 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
     note "mitsuba $sc (exit $?): $(tail -1 "$out/logs/peer-mitsuba-${sc%%/*}.log")"
     for sampler in sobol independent; do
       timeout 120 "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 --height 1080 \
-        --max-depth 65 --spp 256 --sampler $sampler -o "$out/logs/peer-clpt.exr" > "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" 2>&1
+        --max-depth 65 --spp 256 --sampler $sampler -o /tmp/clpt-gpu-peer.exr > "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" 2>&1
       note "clpt $sc --sampler $sampler (exit $?): $(grep -E 'rendered' "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" | tail -1)"
     done
   done
@@ -148,7 +148,7 @@ if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
   note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
   for devs in nvidia cpu nvidia,cpu; do
     timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
-      --max-depth 8 --spp 100000 --time 10 -o "$out/logs/multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
+      --max-depth 8 --spp 100000 --time 10 -o "/tmp/clpt-gpu-multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
     note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
@@ -159,7 +159,7 @@ if want ab && [ -n "${CLPT_GPU_AB_KERNELS:-}" ]; then
   note ""; note "### Kernel A/B on NVIDIA: A = $CLPT_GPU_AB_KERNELS, B = this tree's kernels/"
   for k in "$CLPT_GPU_AB_KERNELS" "$src/kernels" "$CLPT_GPU_AB_KERNELS" "$src/kernels"; do
     CLPT_KERNEL_DIR=$k timeout 40 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
-      --height 1080 --max-depth 8 --spp 100000 --time 4 -o "$out/logs/ab.exr" > "$out/logs/ab.log" 2>&1
+      --height 1080 --max-depth 8 --spp 100000 --time 4 -o /tmp/clpt-gpu-ab.exr > "$out/logs/ab.log" 2>&1
     note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
   done
 fi
@@ -179,6 +179,8 @@ if want stress; then
   note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
   tail -c 300000 "$out/logs/stress-long.log" > "$out/stress-long.log"
 fi
-# The device tool brings back at most 8 files: the summary, the renders and one archive of logs.
+# The device tool brings back at most 8 files of at most 16 MiB: the summary, the renders and one
+# archive of logs (1080p images are written under /tmp, not into it; logs are cut to their last MiB).
+for f in "$out"/logs/*; do [ -f "$f" ] && [ "$(stat -c %s "$f")" -gt 1048576 ] && { tail -c 1048576 "$f" > "$f.tail" && mv "$f.tail" "$f"; }; done
 tar -czf "$out/logs.tar.gz" -C "$out" logs && rm -rf "$out/logs"
 exit $rc
