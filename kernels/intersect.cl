@@ -506,7 +506,51 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
       const float3 scale = (float3)(as_float((w0.w & 0xffu) << 23), as_float(((w0.w >> 8) & 0xffu) << 23),
                                     as_float(((w0.w >> 16) & 0xffu) << 23));
       uint hits = 0u;
-#ifdef CLPT_BVH_WIDE_SCALAR
+#if defined(CLPT_BVH_WIDE_RAYSPACE)
+      /* Ray-space decode (Ylitie et al. 2017, opt-in A/B variant): a child plane's slab distance is
+       * one fma, q·(s/d) + (p − o)/d, instead of decoding the plane and then (plane − o)/d. It is
+       * not the exact decode's number, so each axis gets an error bound e (per node, for every q ≤ 255):
+       * the planes fl(p + q·s) the build made conservative differ from p + q·s by ≤ ε|p + q·s|, and
+       * the fma path rounds at most 4 times relative to |(p − o)/d| + |q·s/d|; with ε = 2^-24,
+       * e = ε·(|p| + 255 s)·|1/d| + 4.01ε·(|a| + 255 |b|). Near distances are lowered and far ones
+       * raised by e, so the test is conservative, then clpt_box's slacks apply as in the exact path.
+       * A zero direction component takes a huge finite 1/d (2^64, its sign): the infinite one would
+       * give inf − inf = NaN in the fma. Closest hits stay brute force's; the work (boxes kept) is at
+       * least the exact decode's, so this variant is outside the host twin's work equality. */
+      {
+        const float3 inv = select(r.inv, copysign((float3)(0x1p64f), r.inv), isinf(r.inv));
+        const float3 a = (p - r.org.xyz) * inv;
+        const float3 b = scale * inv;
+        const float3 e = 0x1p-24f * (fabs(p) + 255.0f * scale) * fabs(inv) +
+                         (4.01f * 0x1p-24f) * (fabs(a) + 255.0f * fabs(b));
+        const float8 tlx = fma(convert_float8(as_uchar8(w2.xy)), (float8)(b.x), (float8)(a.x));
+        const float8 tly = fma(convert_float8(as_uchar8(w2.zw)), (float8)(b.y), (float8)(a.y));
+        const float8 tlz = fma(convert_float8(as_uchar8(w3.xy)), (float8)(b.z), (float8)(a.z));
+        const float8 thx = fma(convert_float8(as_uchar8(w3.zw)), (float8)(b.x), (float8)(a.x));
+        const float8 thy = fma(convert_float8(as_uchar8(w4.xy)), (float8)(b.y), (float8)(a.y));
+        const float8 thz = fma(convert_float8(as_uchar8(w4.zw)), (float8)(b.z), (float8)(a.z));
+        /* inv < 0: the max plane is the near one. */
+        const float8 nx = (r.neg.x ? thx : tlx) - e.x, fx = (r.neg.x ? tlx : thx) + e.x;
+        const float8 ny = (r.neg.y ? thy : tly) - e.y, fy = (r.neg.y ? tly : thy) + e.y;
+        const float8 nz = (r.neg.z ? thz : tlz) - e.z, fz = (r.neg.z ? tlz : thz) + e.z;
+        const float8 tn = fmax(nz, fmax(ny, fmax(nx, (float8)(r.tmin_box))));
+        float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
+        tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
+        const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
+        tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
+        const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
+                        convert_int8(as_uchar8(w1.zw) != (uchar8)(0));
+        int lane[8];
+        vstore8(in, 0, lane);
+#pragma unroll
+        for (uint i = 0u; i < 8u; ++i) {
+          if (!lane[i]) continue;
+          const uint meta = clpt_byte(w1.z, w1.w, i);
+          if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
+          else tri_hits |= (meta >> 5) << (meta & 0x1fu);
+        }
+      }
+#elif defined(CLPT_BVH_WIDE_SCALAR)
       /* One child at a time (the A/B baseline of the float8 version below). */
 #pragma unroll
       for (uint i = 0u; i < 8u; ++i) {

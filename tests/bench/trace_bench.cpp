@@ -61,6 +61,7 @@ std::vector<Variant> all_variants() {
       {"persistent_tnear", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRAV_WG=64", 64, 16},
       {"wide", "", 0, 0, true},
       {"wide_scalar", " -DCLPT_BVH_WIDE_SCALAR", 0, 0, true},
+      {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},
       {"wide_wg64", "", 64, 0, true},
       {"wide_persistent", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
   };

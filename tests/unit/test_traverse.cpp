@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <string>
 
 #include "bvh/bvh.h"
 #include "bvh/wide_bvh.h"
@@ -65,7 +66,9 @@ std::vector<RayRecord> random_rays(const clpt::Scene& s, size_t n, uint32_t seed
 
 // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE) instead of the binary one; the reference is then
 // brute force or the binary host BVH over the same (re-ordered) triangles.
-void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false) {
+// extra: more build options (a traversal variant); the work equality with the host twin is checked
+// only without them (a variant may keep more boxes and still find the same hits).
+void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false, const std::string& extra = "") {
   clpt::DeviceEntry dev;
   if (!clpt_test::internal_test_device(&dev)) GTEST_SKIP() << "no OpenCL device '" << clpt_test::device_spec() << "'";
   clpt::PackOptions po = clpt::default_pack_options();
@@ -78,7 +81,7 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false) 
       // Correctly rounded division: NVIDIA's default approximate division would make device t differ
       // from the host reference by ulps (the renderer does not need bit-identity, this test does).
       "-cl-fp32-correctly-rounded-divide-sqrt -DCLPT_BVH_STACK_SIZE=" + std::to_string(depth + 1) +
-          (wide ? " -DCLPT_BVH_WIDE" : ""));
+          (wide ? " -DCLPT_BVH_WIDE" : "") + extra);
   std::vector<RayRecord> rays = random_rays(scene, 20000, 42);
   const size_t n = rays.size();
   clpt::DeviceBuffer nodes = wide ? clpt::DeviceBuffer(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
@@ -145,6 +148,7 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false) 
   EXPECT_EQ(mismatches, 0u);
   EXPECT_LT(ties, n / 100) << "exact ties should be rare";
 
+  if (!extra.empty()) return;
   // The same culling, not only the same hits: each ray's work (nodes visited + triangles tested)
   // on the device equals the host twin's. A box test that keeps a box the host culls finds the same
   // hits and costs more, which only this catches (the wide BVH's NaN far distance behind a zero
@@ -231,6 +235,13 @@ TEST(DeviceTraversal, DamagedHelmetGridMatchesHostBvh) {
 TEST(DeviceTraversal, WideBvhGeneratedSpheresMatchBruteForce) { check_scene(generated_scene(), true, true); }
 
 TEST(DeviceTraversal, WideBvhCornellBoxMatchesBruteForce) { check_scene(clpt::load_default_scene(), true, true); }
+
+// The ray-space decode of the wide BVH's child boxes (opt-in, -DCLPT_BVH_WIDE_RAYSPACE, with its
+// error bound): the same closest hits as brute force, axis-aligned and hostile rays included.
+TEST(DeviceTraversal, WideBvhRaySpaceDecodeMatchesBruteForce) {
+  check_scene(generated_scene(), true, true, " -DCLPT_BVH_WIDE_RAYSPACE");
+  check_scene(clpt::load_default_scene(), true, true, " -DCLPT_BVH_WIDE_RAYSPACE");
+}
 
 TEST(DeviceTraversal, WideBvhDamagedHelmetMatchesBruteForce) {
   std::string path = clpt_test::shared_dir() + "/scenes/DamagedHelmet/DamagedHelmet.gltf";
