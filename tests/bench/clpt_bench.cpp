@@ -843,11 +843,9 @@ int main(int argc, char** argv) {
       const char* stack;
     } variants[] = {{"pixel, slot stack", "pixel", "", "slot"},
                     {"pixel, t-near stack", "pixel", "", "tnear"},
-                    {"persistent 4/CU, slot stack", "persistent", "4", "slot"},
                     {"persistent 8/CU, slot stack", "persistent", "8", "slot"},
-                    {"persistent 16/CU, slot stack", "persistent", "16", "slot"},
-                    {"persistent 8/CU, t-near stack", "persistent", "8", "tnear"},
-                    {"persistent 16/CU, t-near stack", "persistent", "16", "tnear"}};
+                    {"persistent 16/CU, t-near stack", "persistent", "16", "tnear"},
+                    {"persistent 32/CU, t-near stack", "persistent", "32", "tnear"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to pixel, slot |\n|---|---|---:|---:|\n");
