@@ -414,14 +414,22 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
   return (float4)(st.radiance, st.alpha);
 }
 
-#ifdef CLPT_PT_PERSISTENT
-/* ---- Kernel, persistent schedule: a fixed number of lanes deal out the band's pixels ----
- * Lane k of L takes pixels k, k + L, k + 2L, … of the band (row_begin, row_count) and traces their
- * samples one path vertex at a time: when a path ends, the lane starts the next one at once (the
- * pixel's next sample, else its next pixel) instead of waiting, as the one-pixel-per-work-item kernel's
- * lanes do, for the warp's longest path (persistent threads, Aila & Laine 2009; path regeneration,
- * Novák et al. 2010). Each pixel's samples are one lane's, summed in the same order as the other
- * kernel: the film is the same. */
+/* A non-finite sample would poison the pixel's sum forever: it is dropped (counted as black, alpha
+ * kept) and counted, so the stats and the test suite see every one. */
+float4 finite_sample(float4 v, uint* nonfinite) {
+  if (all_finite(xyz(v))) return v;
+  ++*nonfinite;
+  return (float4)(0.0f, 0.0f, 0.0f, isfinite(v.w) ? v.w : 0.0f);
+}
+
+/* ---- Kernel: a band of rows (row_begin, row_count), every pixel `sample_count` samples ----
+ * One work-item per pixel, tracing its samples one path after another; or, with
+ * CLPT_PT_PERSISTENT, a fixed number of lanes dealing out the band's pixels: lane k of L takes
+ * pixels k, k + L, k + 2L, … and traces their samples one path vertex at a time; when a path ends,
+ * the lane starts the next one at once (the pixel's next sample, else its next pixel) instead of
+ * waiting, as the one-pixel-per-work-item lanes do, for the warp's longest path (persistent threads,
+ * Aila & Laine 2009; path regeneration, Novák et al. 2010). Either way each pixel's samples are one
+ * work-item's, summed in the same order: the film is the same. */
 __kernel void render(__constant const RenderParams* params, __global const ClptNode* nodes,
                      __global const TriangleGeom* tris, __global const TriangleShade* shade,
                      __global const uint* normals, __global const uint* tangents,
@@ -432,31 +440,33 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
                      __global const PunctualLight* punctual, __global const float4* env_texels,
                      __global const float* env_cdf, __global float4* film_sum,
                      __global uint* film_count, __global uint* nonfinite_count) {
+#ifdef CLPT_PT_PERSISTENT
   const uint lanes = (uint)get_global_size(0);
   const uint units = params->width * params->row_count;
   uint unit = (uint)get_global_id(0);
   if (unit >= units) return;
+  uint px = unit % params->width;
+  uint py = params->row_begin + unit / params->width;
+#else
+  const uint px = (uint)get_global_id(0);
+  const uint py = params->row_begin + (uint)get_global_id(1);
+  if (px >= params->width || py >= params->height) return;
+#endif
   SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
                                      texture_levels, texels);
   Lights lights;
   lights.emitters = emitters;
   lights.punctual = punctual;
   lights.env = env_light(params, env_texels, env_cdf);
-  uint px = unit % params->width;
-  uint py = params->row_begin + unit / params->width;
-  uint i = 0u;
   float4 sum = (float4)(0.0f);
   uint nonfinite = 0u;
+#ifdef CLPT_PT_PERSISTENT
+  uint i = 0u;
   PathState st;
   path_start(&st, params, px, py, params->sample_begin);
   for (;;) {
     if (path_bounce(&st, params, nodes, &scene, &lights)) continue;
-    float4 v = (float4)(st.radiance, st.alpha);
-    if (!all_finite(xyz(v))) { /* as in the other kernel */
-      v = (float4)(0.0f, 0.0f, 0.0f, isfinite(v.w) ? v.w : 0.0f);
-      ++nonfinite;
-    }
-    sum += v;
+    sum += finite_sample((float4)(st.radiance, st.alpha), &nonfinite);
     if (++i == params->sample_count) {
       const uint pixel = py * params->width + px;
       film_sum[pixel] += sum;
@@ -470,44 +480,12 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
     }
     path_start(&st, params, px, py, params->sample_begin + i);
   }
-  if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
-}
 #else
-/* ---- Kernel: a tile of rows, every pixel `sample_count` samples ---- */
-__kernel void render(__constant const RenderParams* params, __global const ClptNode* nodes,
-                     __global const TriangleGeom* tris, __global const TriangleShade* shade,
-                     __global const uint* normals, __global const uint* tangents,
-                     __global const float2* uv0, __global const float2* uv1,
-                     __global const uint2* colors, __global const Material* materials,
-                     __global const Texture* textures, __global const TextureLevel* texture_levels,
-                     __global const uint* texels, __global const EmissiveTriangle* emitters,
-                     __global const PunctualLight* punctual, __global const float4* env_texels,
-                     __global const float* env_cdf, __global float4* film_sum,
-                     __global uint* film_count, __global uint* nonfinite_count) {
-  uint px = (uint)get_global_id(0);
-  uint py = params->row_begin + (uint)get_global_id(1);
-  if (px >= params->width || py >= params->height) return;
-  SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
-                                     texture_levels, texels);
-  Lights lights;
-  lights.emitters = emitters;
-  lights.punctual = punctual;
-  lights.env = env_light(params, env_texels, env_cdf);
-  float4 sum = (float4)(0.0f);
-  uint nonfinite = 0u;
-  for (uint i = 0; i < params->sample_count; ++i) {
-    float4 v = trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i);
-    /* A non-finite sample would poison the pixel's sum forever: it is dropped (counted as black,
-     * alpha kept) and counted, so the stats and the test suite see every one. */
-    if (!all_finite(xyz(v))) {
-      v = (float4)(0.0f, 0.0f, 0.0f, isfinite(v.w) ? v.w : 0.0f);
-      ++nonfinite;
-    }
-    sum += v;
-  }
-  uint pixel = py * params->width + px;
+  for (uint i = 0; i < params->sample_count; ++i)
+    sum += finite_sample(trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i), &nonfinite);
+  const uint pixel = py * params->width + px;
   film_sum[pixel] += sum;
   film_count[pixel] += params->sample_count;
+#endif
   if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
 }
-#endif /* CLPT_PT_PERSISTENT */

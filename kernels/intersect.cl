@@ -478,6 +478,34 @@ bool clpt_traverse_from(__global const BvhNode* nodes, __global const TriangleGe
  * one group, so the stack holds at most the wide BVH's depth entries (host/bvh/wide_bvh.h). */
 uint clpt_byte(uint lo, uint hi, uint i) { return ((i < 4u ? lo : hi) >> (8u * (i & 3u))) & 0xffu; }
 
+/* The 8 children's box decisions from their near (n*) and far (f*) slab distances, as clpt_box
+ * decides one box: fmax / fmin drop a NaN operand exactly as its `x > acc ? x : acc` accumulators
+ * do. The last step is not fmin: tf is NaN where a zero direction component puts the box behind
+ * the origin (-inf + inf from the slack), and must stay NaN so that the box is culled, as
+ * clpt_box's `tb < tf ? tb : tf` keeps it; fmin would drop it for tb and visit every such box (rays
+ * along an axis, a sun at the zenith, cost 100x more on PoCL before). Inner children that pass set
+ * bit slot ^ oct of *hits, leaf triangles their bits of *tri_hits (meta bytes meta_lo, meta_hi). */
+void clpt_wide_cull(const RayPre* r, float tbest, float8 nx, float8 ny, float8 nz, float8 fx, float8 fy,
+                    float8 fz, uint meta_lo, uint meta_hi, uint oct, uint* hits, uint* tri_hits) {
+#pragma OPENCL FP_CONTRACT OFF
+  const float8 tn = fmax(nz, fmax(ny, fmax(nx, (float8)(r->tmin_box))));
+  float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
+  tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
+  const float tb = tbest + fabs(tbest) * CLPT_CULL_SLACK;
+  tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
+  const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
+                  convert_int8(as_uchar8((uint2)(meta_lo, meta_hi)) != (uchar8)(0));
+  int lane[8];
+  vstore8(in, 0, lane);
+#pragma unroll
+  for (uint i = 0u; i < 8u; ++i) {
+    if (!lane[i]) continue;
+    const uint meta = clpt_byte(meta_lo, meta_hi, i);
+    if ((meta & 0x1fu) >= 24u) *hits |= 1u << (i ^ oct);
+    else *tri_hits |= (meta >> 5) << (meta & 0x1fu);
+  }
+}
+
 bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
                         Hit* hit, bool any CLPT_FILTER_PARAM CLPT_STACK_PARAM) {
 #pragma OPENCL FP_CONTRACT OFF
@@ -513,7 +541,7 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
        * the planes fl(p + q·s) the build made conservative differ from p + q·s by ≤ ε|p + q·s|, and
        * the fma path rounds at most 4 times relative to |(p − o)/d| + |q·s/d|; with ε = 2^-24,
        * e = ε·(|p| + 255 s)·|1/d| + 4.01ε·(|a| + 255 |b|). Near distances are lowered and far ones
-       * raised by e, so the test is conservative, then clpt_box's slacks apply as in the exact path.
+       * raised by e, so the test is conservative, then clpt_wide_cull as in the exact path.
        * A zero direction component takes a huge finite 1/d (2^64, its sign): the infinite one would
        * give inf − inf = NaN in the fma. Closest hits stay brute force's; the work (boxes kept) is at
        * least the exact decode's, so this variant is outside the host twin's work equality. */
@@ -533,22 +561,7 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
         const float8 nx = (r.neg.x ? thx : tlx) - e.x, fx = (r.neg.x ? tlx : thx) + e.x;
         const float8 ny = (r.neg.y ? thy : tly) - e.y, fy = (r.neg.y ? tly : thy) + e.y;
         const float8 nz = (r.neg.z ? thz : tlz) - e.z, fz = (r.neg.z ? tlz : thz) + e.z;
-        const float8 tn = fmax(nz, fmax(ny, fmax(nx, (float8)(r.tmin_box))));
-        float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
-        tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
-        const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
-        tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
-        const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
-                        convert_int8(as_uchar8(w1.zw) != (uchar8)(0));
-        int lane[8];
-        vstore8(in, 0, lane);
-#pragma unroll
-        for (uint i = 0u; i < 8u; ++i) {
-          if (!lane[i]) continue;
-          const uint meta = clpt_byte(w1.z, w1.w, i);
-          if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
-          else tri_hits |= (meta >> 5) << (meta & 0x1fu);
-        }
+        clpt_wide_cull(&r, hit->t, nx, ny, nz, fx, fy, fz, w1.z, w1.w, oct, &hits, &tri_hits);
       }
 #elif defined(CLPT_BVH_WIDE_SCALAR)
       /* One child at a time (the A/B baseline of the float8 version below). */
@@ -568,8 +581,7 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
       }
 #else
       /* All 8 children at once in float8 (SIMD lanes on a CPU; a GPU runs the same scalar work as a
-       * loop). The same operations as clpt_box per lane: fmax / fmin drop a NaN operand exactly as
-       * its `x > acc ? x : acc` accumulators do, so every lane decides as clpt_box would. */
+       * loop): the same operations as clpt_box per lane, so every lane decides as clpt_box would. */
       {
         const float8 lx = p.x + convert_float8(as_uchar8(w2.xy)) * scale.x;
         const float8 ly = p.y + convert_float8(as_uchar8(w2.zw)) * scale.y;
@@ -583,26 +595,7 @@ bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleG
         const float8 fx = ((r.neg.x ? lx : hx) - r.org.x) * r.inv.x;
         const float8 fy = ((r.neg.y ? ly : hy) - r.org.y) * r.inv.y;
         const float8 fz = ((r.neg.z ? lz : hz) - r.org.z) * r.inv.z;
-        const float8 tn = fmax(nz, fmax(ny, fmax(nx, (float8)(r.tmin_box))));
-        float8 tf = fmin(fz, fmin(fy, fmin(fx, (float8)(INFINITY))));
-        tf = tf + fabs(tf) * CLPT_SLAB_SLACK;
-        const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
-        /* Not fmin: tf is NaN where a zero direction component puts the box behind the origin
-         * (-inf + inf from the slack), and must stay NaN so that the box is culled, as clpt_box's
-         * `tb < tf ? tb : tf` keeps it. fmin would drop it for tb and visit every such box: rays
-         * along an axis (a sun at the zenith) cost 100x more on PoCL before this. */
-        tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
-        const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
-                        convert_int8(as_uchar8(w1.zw) != (uchar8)(0));
-        int lane[8];
-        vstore8(in, 0, lane);
-#pragma unroll
-        for (uint i = 0u; i < 8u; ++i) {
-          if (!lane[i]) continue;
-          const uint meta = clpt_byte(w1.z, w1.w, i);
-          if ((meta & 0x1fu) >= 24u) hits |= 1u << (i ^ oct);
-          else tri_hits |= (meta >> 5) << (meta & 0x1fu);
-        }
+        clpt_wide_cull(&r, hit->t, nx, ny, nz, fx, fy, fz, w1.z, w1.w, oct, &hits, &tri_hits);
       }
 #endif
       g_base = w1.x;

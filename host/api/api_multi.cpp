@@ -92,18 +92,16 @@ void reserve_cores_for_gpus(std::vector<clpt::DeviceEntry>* devices, std::vector
     if (d.info.type != CLPT_DEVICE_CPU || d.info.compute_units <= reserve) continue;
     const cl_device_partition_property props[] = {CL_DEVICE_PARTITION_EQUALLY,
                                                   cl_device_partition_property(d.info.compute_units - reserve), 0};
-    cl_device_id sub = nullptr;
     cl_uint n = 0;
     // A sub-device of compute_units − reserve units (EQUALLY makes as many of that size as fit,
     // several only when reserve ≥ units / 2: the first is kept).
     if (clCreateSubDevices(d.device, props, 0, nullptr, &n) != CL_SUCCESS || n == 0) continue;
     std::vector<cl_device_id> subs(n);
     if (clCreateSubDevices(d.device, props, n, subs.data(), nullptr) != CL_SUCCESS) continue;
-    sub = subs[0];
     for (cl_uint k = 1; k < n; ++k) clReleaseDevice(subs[k]);
-    held->ids.push_back(sub);
+    held->ids.push_back(subs[0]);
     const uint32_t all = d.info.compute_units;
-    d.device = sub;
+    d.device = subs[0];
     d.info.compute_units = all - reserve;
     (*names)[i] += ", " + std::to_string(all - reserve) + " of " + std::to_string(all) + " compute units";
   }

@@ -102,6 +102,24 @@ double samples_per_second(clpt_renderer r, uint32_t w, uint32_t h, double second
   return double(after - before) * w * h / dt;
 }
 
+// Samples/s of n renderers that stay alive and take turns, `rounds` rounds of `seconds` each; the
+// best round of each counts, so other load on the machine biases none of them.
+std::vector<double> best_rates(const clpt_renderer* r, size_t n, uint32_t w, uint32_t h, int rounds, double seconds) {
+  std::vector<double> rate(n, 0.0);
+  for (int round = 0; round < rounds; ++round)
+    for (size_t k = 0; k < n; ++k) {
+      uint32_t spp = 0;
+      rate[k] = std::max(rate[k], samples_per_second(r[k], w, h, seconds, &spp));
+    }
+  return rate;
+}
+
+// A table's name for a scene ("" = the built-in Cornell box); lit: " + courtyard.hdr" after a file's.
+std::string scene_label(const std::string& path, bool lit) {
+  if (path.empty()) return "Cornell box (built in)";
+  return path.substr(path.find_last_of('/') + 1) + (lit ? " + courtyard.hdr" : "");
+}
+
 void section(const char* title) { std::printf("\n## %s\n\n", title); }
 
 // ---- Environment lighting: DamagedHelmet under the courtyard HDRI vs Cycles ----
@@ -757,7 +775,6 @@ int main(int argc, char** argv) {
       if (exists(path)) scenes.push_back(path);
     }
     for (const std::string& path : scenes) {
-      double rate[2] = {0.0, 0.0};
       clpt_scene s[2];
       clpt_renderer r[2];
       for (int all = 0; all < 2; ++all) {
@@ -767,16 +784,12 @@ int main(int argc, char** argv) {
         r[all] = renderer(ctx, s[all], int32_t(dev), 256, 256, 16);
       }
       unsetenv("CLPT_ALL_FEATURES");
-      for (int round = 0; round < 5; ++round)
-        for (int all = 0; all < 2; ++all) {
-          uint32_t spp = 0;
-          rate[all] = std::max(rate[all], samples_per_second(r[all], 256, 256, 0.5 * o.seconds, &spp));
-        }
+      const std::vector<double> rate = best_rates(r, 2, 256, 256, 5, 0.5 * o.seconds);
       for (int all = 0; all < 2; ++all) {
         clpt_renderer_release(r[all]);
         clpt_scene_release(s[all]);
       }
-      const std::string name = path.empty() ? "Cornell box (built in)" : path.substr(path.find_last_of('/') + 1);
+      const std::string name = scene_label(path, false);
       std::printf("| %s | specialised | %.3f | %.2f |\n", name.c_str(), rate[0] / 1e6, rate[0] / rate[1]);
       std::printf("| %s | all features | %.3f | 1.00 |\n", name.c_str(), rate[1] / 1e6);
       std::fflush(stdout);
@@ -796,7 +809,6 @@ int main(int argc, char** argv) {
     if (exists(helmet)) scenes.push_back(helmet);
     if (exists(grid)) scenes.push_back(grid);
     for (const std::string& path : scenes) {
-      double rate[2] = {0.0, 0.0};
       uint32_t depth[2] = {0, 0};
       clpt_scene s[2];
       clpt_renderer r[2];
@@ -810,17 +822,12 @@ int main(int argc, char** argv) {
         if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[wide], hdr.c_str());
       }
       unsetenv("CLPT_BVH");
-      for (int round = 0; round < 5; ++round)
-        for (int wide = 0; wide < 2; ++wide) {
-          uint32_t spp = 0;
-          rate[wide] = std::max(rate[wide], samples_per_second(r[wide], w, h, 0.5 * o.seconds, &spp));
-        }
+      const std::vector<double> rate = best_rates(r, 2, w, h, 5, 0.5 * o.seconds);
       for (int wide = 0; wide < 2; ++wide) {
         clpt_renderer_release(r[wide]);
         clpt_scene_release(s[wide]);
       }
-      const std::string name = path.empty() ? "Cornell box (built in)"
-                                            : path.substr(path.find_last_of('/') + 1) + (exists(hdr) ? " + courtyard.hdr" : "");
+      const std::string name = scene_label(path, exists(hdr));
       std::printf("| %s | binary | %u | %.3f | 1.00 |\n", name.c_str(), depth[0], rate[0] / 1e6);
       std::printf("| %s | wide | %u | %.3f | %.2f |\n", name.c_str(), depth[1], rate[1] / 1e6, rate[1] / rate[0]);
       std::fflush(stdout);
@@ -856,7 +863,6 @@ int main(int argc, char** argv) {
     for (const std::string& path : scenes) {
       clpt_scene s = load(ctx, path);
       clpt_renderer r[kVariants];
-      double rate[kVariants] = {};
       for (int v = 0; v < kVariants; ++v) {
         setenv("CLPT_PT_SCHEDULE", variants[v].schedule, 1);
         if (*variants[v].groups) setenv("CLPT_PT_GROUPS_PER_CU", variants[v].groups, 1);
@@ -868,13 +874,8 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_PT_SCHEDULE");
       unsetenv("CLPT_PT_GROUPS_PER_CU");
       unsetenv("CLPT_TRAV_STACK");
-      for (int round = 0; round < 3; ++round)
-        for (int v = 0; v < kVariants; ++v) {
-          uint32_t spp = 0;
-          rate[v] = std::max(rate[v], samples_per_second(r[v], w, h, 0.5 * o.seconds, &spp));
-        }
-      const std::string name = path.empty() ? "Cornell box (built in)"
-                                            : path.substr(path.find_last_of('/') + 1) + (exists(hdr) ? " + courtyard.hdr" : "");
+      const std::vector<double> rate = best_rates(r, kVariants, w, h, 3, 0.5 * o.seconds);
+      const std::string name = scene_label(path, exists(hdr));
       for (int v = 0; v < kVariants; ++v) {
         std::printf("| %s | %s | %.3f | %.2f |\n", name.c_str(), variants[v].name, rate[v] / 1e6, rate[v] / rate[0]);
         clpt_renderer_release(r[v]);

@@ -64,6 +64,16 @@ std::vector<RayRecord> random_rays(const clpt::Scene& s, size_t n, uint32_t seed
   return rays;
 }
 
+// The host form of a RayRecord (origin.w = tmin, direction.w = tmax).
+clpt::HostRay host_ray(const RayRecord& rec) {
+  clpt::HostRay r;
+  r.origin = glm::vec3(rec.origin.x, rec.origin.y, rec.origin.z);
+  r.direction = glm::vec3(rec.direction.x, rec.direction.y, rec.direction.z);
+  r.tmin = rec.origin.w;
+  r.tmax = rec.direction.w;
+  return r;
+}
+
 // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE) instead of the binary one; the reference is then
 // brute force or the binary host BVH over the same (re-ordered) triangles.
 // extra: more build options (a traversal variant); the work equality with the host twin is checked
@@ -120,11 +130,7 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false, 
   host_bvh.depth = packed.bvh_depth;
   size_t hit_count = 0, mismatches = 0, ties = 0;
   for (size_t i = 0; i < n; ++i) {
-    clpt::HostRay r;
-    r.origin = glm::vec3(rays[i].origin.x, rays[i].origin.y, rays[i].origin.z);
-    r.direction = glm::vec3(rays[i].direction.x, rays[i].direction.y, rays[i].direction.z);
-    r.tmin = rays[i].origin.w;
-    r.tmax = rays[i].direction.w;
+    const clpt::HostRay r = host_ray(rays[i]);
     clpt::HostHit ref = brute_force ? clpt::intersect_brute_force(packed.triangles, r)
                                     : clpt::intersect_closest(host_bvh, packed.triangles, r);
     const HitRecord& h = hits[i];
@@ -174,11 +180,7 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false, 
     size_t differ = 0;
     uint64_t device_total = 0, host_total = 0;
     for (size_t i = 0; i < n; ++i) {
-      clpt::HostRay r;
-      r.origin = glm::vec3(rays[i].origin.x, rays[i].origin.y, rays[i].origin.z);
-      r.direction = glm::vec3(rays[i].direction.x, rays[i].direction.y, rays[i].direction.z);
-      r.tmin = rays[i].origin.w;
-      r.tmax = rays[i].direction.w;
+      const clpt::HostRay r = host_ray(rays[i]);
       clpt::TraversalStats sc, sa;
       if (wide) {
         clpt::intersect_closest_wide(host_wide, packed.triangles, r, &sc);
