@@ -52,7 +52,9 @@
  *                          as re-testing the box: tn does not depend on the hit) without re-reading
  *                          the node. Not with CLPT_TRAV_STACK_LOCAL.
  *   CLPT_TRAV_ORDER_DIR    near child by the ray direction (the child whose box centre lies further
- *                          back along d first) instead of by entry distance. */
+ *                          back along d first) instead of by entry distance.
+ *   CLPT_TRI_SELECT        the triangle test permutes the vertices to (kx, ky, kz) by selects instead
+ *                          of shuffle with a runtime mask: the same values, so the same hits. */
 /* The BVH layout: binary (BvhNode, the default) or the compressed 8-wide one (WideBvhNode,
  * -DCLPT_BVH_WIDE; host/bvh/wide_bvh.h). Kernels take `__global const ClptNode*`. */
 #ifdef CLPT_BVH_WIDE
@@ -180,13 +182,27 @@ float clpt_diff_of_products(float a, float b, float c, float d) {
   return f + e;
 }
 
+#ifdef CLPT_TRI_SELECT
+/* shuffle(v, perm) for perm.w == 3 by selects (w is not used): the same values, without a
+ * runtime-indexed vector, which a GPU compiler may lower to a trip through memory. */
+float4 clpt_permute(float4 v, uint4 p) {
+  return (float4)(clpt_axis(v.xyz, p.x), clpt_axis(v.xyz, p.y), clpt_axis(v.xyz, p.z), v.w);
+}
+#endif
+
 /* The watertight test, both windings. On a hit with tmin < t < tmax writes t, u, v. */
 bool clpt_triangle(const RayPre* r, const TriangleGeom* tri, float tmax, Hit* hit) {
 #pragma OPENCL FP_CONTRACT OFF
   /* Vertices relative to the origin, permuted to (kx, ky, kz). */
+#ifdef CLPT_TRI_SELECT
+  const float4 a = clpt_permute(tri->v0 - r->org, r->perm);
+  const float4 b = clpt_permute(tri->v1 - r->org, r->perm);
+  const float4 c = clpt_permute(tri->v2 - r->org, r->perm);
+#else
   const float4 a = shuffle(tri->v0 - r->org, r->perm);
   const float4 b = shuffle(tri->v1 - r->org, r->perm);
   const float4 c = shuffle(tri->v2 - r->org, r->perm);
+#endif
   /* Shear so that the ray runs along +z. */
   const float ax = a.x - r->sx * a.z, ay = a.y - r->sy * a.z;
   const float bx = b.x - r->sx * b.z, by = b.y - r->sy * b.z;

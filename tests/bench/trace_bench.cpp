@@ -59,9 +59,13 @@ std::vector<Variant> all_variants() {
       {"dirorder", " -DCLPT_TRAV_ORDER_DIR", 0, 0},
       {"persistent_lstack", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_LOCAL -DCLPT_TRAV_WG=64", 64, 16},
       {"persistent_tnear", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRAV_WG=64", 64, 16},
+      {"trisel", " -DCLPT_TRI_SELECT", 0, 0},
+      {"persistent_tnear_trisel", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64", 64, 16},
       {"wide", "", 0, 0, true},
       {"wide_scalar", " -DCLPT_BVH_WIDE_SCALAR", 0, 0, true},
       {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},
+      {"wide_rayspace_trisel", " -DCLPT_BVH_WIDE_RAYSPACE -DCLPT_TRI_SELECT", 0, 0, true},
+      {"wide_rayspace_persistent", " -DCLPT_BVH_WIDE_RAYSPACE -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
       {"wide_wg64", "", 64, 0, true},
       {"wide_persistent", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
   };
