@@ -53,6 +53,7 @@
  *                          the node. Not with CLPT_TRAV_STACK_LOCAL.
  *   CLPT_TRAV_ORDER_DIR    near child by the ray direction (the child whose box centre lies further
  *                          back along d first) instead of by entry distance.
+ *   CLPT_TRAV_WHILE_WHILE  Aila & Laine's while-while loop (below), with its own t-near stack.
  *   CLPT_TRI_SELECT        the triangle test permutes the vertices to (kx, ky, kz) by selects instead
  *                          of shuffle with a runtime mask: the same values, so the same hits. */
 /* The BVH layout: binary (BvhNode, the default) or the compressed 8-wide one (WideBvhNode,
@@ -66,6 +67,10 @@ typedef WideBvhNode ClptNode;
 typedef BvhNode ClptNode;
 #endif
 
+#if defined(CLPT_TRAV_WHILE_WHILE) && (defined(CLPT_TRAV_STACK_LOCAL) || defined(CLPT_TRAV_STACK_TNEAR) || \
+                                      defined(CLPT_TRAV_ORDER_DIR) || defined(CLPT_BVH_WIDE))
+#error "CLPT_TRAV_WHILE_WHILE is a binary-BVH traversal with its own stack and order"
+#endif
 #if defined(CLPT_TRAV_STACK_LOCAL) && defined(CLPT_TRAV_STACK_TNEAR)
 #error "CLPT_TRAV_STACK_LOCAL and CLPT_TRAV_STACK_TNEAR do not combine"
 #endif
@@ -387,7 +392,67 @@ bool clpt_leaf(__global const TriangleGeom* tris, const RayPre* r, uint first, u
   return false;
 }
 
-#ifndef CLPT_BVH_WIDE
+#if !defined(CLPT_BVH_WIDE) && defined(CLPT_TRAV_WHILE_WHILE)
+/* While-while traversal (Aila & Laine 2009, without the warp vote OpenCL C 1.2 lacks): an inner loop
+ * visits nodes and pops the stack until it holds a leaf, then the leaf is intersected, so the lanes
+ * of a SIMD group more often run node visits together and leaf tests together. The stack holds
+ * (child index, count, entry t) for inner and leaf children; a pop culls by the stored entry t as
+ * CLPT_TRAV_STACK_TNEAR does. The near child is taken first, except that an inner near child with a
+ * leaf far child tests the leaf first (the closest hit is the same up to exact ties in t). */
+bool clpt_traverse_from(__global const BvhNode* nodes, __global const TriangleGeom* tris, const Ray* ray,
+                        Hit* hit, bool any CLPT_FILTER_PARAM) {
+  const RayPre r = clpt_ray_setup(ray);
+  uint stack_index[CLPT_BVH_STACK_SIZE + 1], stack_count[CLPT_BVH_STACK_SIZE + 1];
+  float stack_t[CLPT_BVH_STACK_SIZE + 1];
+  uint sp = 0u;
+  bool found = false;
+  uint node = 0u;
+  for (;;) {
+    uint leaf_first = 0u, leaf_count = 0u;
+    while (leaf_count == 0u) {
+      if (node == CLPT_INVALID_INDEX) {
+        if (sp == 0u) break;
+        --sp;
+        const float tb = hit->t + fabs(hit->t) * CLPT_CULL_SLACK;
+        if (!(stack_t[sp] <= tb)) continue;
+        if (stack_count[sp] > 0u) {
+          leaf_first = stack_index[sp];
+          leaf_count = stack_count[sp];
+        } else {
+          node = stack_index[sp];
+        }
+        continue;
+      }
+      CLPT_COUNT_WORK(hit, 1u);
+      __global const float4* n4 = (__global const float4*)(nodes + node);
+      const float4 lo0 = n4[0], hi0 = n4[1], lo1 = n4[2], hi1 = n4[3];
+      float t0 = 0.0f, t1 = 0.0f;
+      const bool h0 = as_uint(lo0.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo0, hi0, hit->t, &t0);
+      const bool h1 = as_uint(lo1.w) != CLPT_INVALID_INDEX && clpt_box(&r, lo1, hi1, hit->t, &t1);
+      node = CLPT_INVALID_INDEX;
+      const bool swap = h0 && h1 && t1 < t0;
+      for (uint k = 0u; k < 2u; ++k) {
+        const bool one = (k == 0u) == swap;
+        if (!(one ? h1 : h0)) continue;
+        const uint cindex = as_uint(one ? lo1.w : lo0.w), ccount = as_uint(one ? hi1.w : hi0.w);
+        const float ct = one ? t1 : t0;
+        if (ccount > 0u && leaf_count == 0u) {
+          leaf_first = cindex;
+          leaf_count = ccount;
+        } else if (ccount == 0u && node == CLPT_INVALID_INDEX) {
+          node = cindex;
+        } else if (sp < (uint)CLPT_BVH_STACK_SIZE + 1u) {
+          stack_index[sp] = cindex;
+          stack_count[sp] = ccount;
+          stack_t[sp++] = ct;
+        }
+      }
+    }
+    if (leaf_count == 0u) return found;
+    if (clpt_leaf(tris, &r, leaf_first, leaf_count, any, hit, &found CLPT_LEAF_FILTER_ARG)) return true;
+  }
+}
+#elif !defined(CLPT_BVH_WIDE)
 /* Nearest child first, with an explicit stack of child slots (node·2 + child). Leaf children are
  * intersected when their parent is visited; a far child is pushed only when the near one is an inner
  * node (see the stack bound above). Popped slots are re-tested against the shortened ray. Nodes are

@@ -61,6 +61,8 @@ std::vector<Variant> all_variants() {
       {"persistent_tnear", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRAV_WG=64", 64, 16},
       {"trisel", " -DCLPT_TRI_SELECT", 0, 0},
       {"persistent_tnear_trisel", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64", 64, 16},
+      {"whilewhile", " -DCLPT_TRAV_WHILE_WHILE", 0, 0},
+      {"persistent_whilewhile", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64", 64, 16},
       {"wide", "", 0, 0, true},
       {"wide_scalar", " -DCLPT_BVH_WIDE_SCALAR", 0, 0, true},
       {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},
