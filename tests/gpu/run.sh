@@ -152,15 +152,18 @@ if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
     note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
-# A/B of two kernel trees on NVIDIA in one run (CLPT_GPU_AB_KERNELS: another commit's kernels/
-# folder, e.g. from `git archive OLD kernels`): DamagedHelmet + courtyard at 1080p, depth 8, 4 s
-# each, alternating twice, through CLPT_KERNEL_DIR (the host is this tree's).
+# A/B of kernel trees on NVIDIA in one run (CLPT_GPU_AB_KERNELS: one or more other commits' kernels/
+# folders, space-separated, e.g. from `git archive OLD kernels`): DamagedHelmet + courtyard at 1080p,
+# depth 8, 4 s each, every tree and then this tree's kernels/, the whole round twice, through
+# CLPT_KERNEL_DIR (the host is this tree's).
 if want ab && [ -n "${CLPT_GPU_AB_KERNELS:-}" ]; then
-  note ""; note "### Kernel A/B on NVIDIA: A = $CLPT_GPU_AB_KERNELS, B = this tree's kernels/"
-  for k in "$CLPT_GPU_AB_KERNELS" "$src/kernels" "$CLPT_GPU_AB_KERNELS" "$src/kernels"; do
-    CLPT_KERNEL_DIR=$k timeout 40 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
-      --height 1080 --max-depth 8 --spp 100000 --time 4 -o /tmp/clpt-gpu-ab.exr > "$out/logs/ab.log" 2>&1
-    note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
+  note ""; note "### Kernel A/B on NVIDIA: $CLPT_GPU_AB_KERNELS against this tree's kernels/ ($src/kernels)"
+  for round in 1 2; do
+    for k in $CLPT_GPU_AB_KERNELS "$src/kernels"; do
+      CLPT_KERNEL_DIR=$k timeout 40 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
+        --height 1080 --max-depth 8 --spp 100000 --time 4 -o /tmp/clpt-gpu-ab.exr > "$out/logs/ab.log" 2>&1
+      note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
+    done
   done
 fi
 # The hostile-ray tests alone on NVIDIA, their failures in full (the summary has no room for the
