@@ -1,6 +1,5 @@
-/* kernels/integrator.cl — the path tracer: one work-item per pixel (or, with CLPT_PT_PERSISTENT, a
- * fixed number of work-items dealing out the pixels), `sample_count` samples per launch, sums added
- * into the film.
+/* kernels/integrator.cl — the path tracer: one work-item per pixel, `sample_count` samples per
+ * launch, sums added into the film.
  *
  * Per path vertex: emission found by the ray (MIS-weighted against light sampling), next-event
  * estimation with one shadow ray per light type — the sun (a delta light, or a cone with MIS:
@@ -87,331 +86,307 @@ float3 escaped_radiance(__constant const RenderParams* params, const Lights* lig
   return le;
 }
 
-/* ---- One path, as a state machine: path_start, then path_bounce until it returns false ----
- * trace_path runs one path to its end; the persistent kernel (CLPT_PT_PERSISTENT, below) starts a
- * lane's next path as soon as its current one ends instead. Both compute the same samples. */
-typedef struct PathState {
-  Sampler smp;
-  Ray ray;
-  RayCone cone;
-  float3 radiance;
-  float3 throughput;
-  float alpha;
-  float prev_bsdf_pdf; /* 0: the previous vertex was the camera or a delta lobe (no MIS on
-                        * emission) */
-  uint depth;
-} PathState;
-
-void path_start(PathState* st, __constant const RenderParams* params, uint px, uint py, uint sample_index) {
-  st->smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
-  float jx = sampler_next(&st->smp);
-  float jy = sampler_next(&st->smp);
-  /* The lens pair (dimensions 2, 3) is drawn only for a thin-lens camera, skipped otherwise. */
-  float2 u_lens = (float2)(0.0f);
-  if (camera_has_lens(&params->camera)) u_lens = sampler_next_2d(&st->smp);
-  else sampler_skip_2d(&st->smp);
-  st->ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
-  st->cone = camera_cone(&params->camera, params->height);
-  st->radiance = (float3)(0.0f);
-  st->throughput = (float3)(1.0f);
-  st->alpha = 0.0f;
-  st->prev_bsdf_pdf = 0.0f;
-  st->depth = 0u;
-}
-
-/* One path vertex: the ray's hit, its emission, next-event estimation, the next direction. False
- * when the path ends (its radiance and alpha are then final). */
-bool path_bounce(PathState* st, __constant const RenderParams* params, __global const ClptNode* nodes,
-                 const SceneBuffers* scene, const Lights* lights) {
+/* ---- One path ---- */
+float4 trace_path(__constant const RenderParams* params, __global const ClptNode* nodes,
+                  const SceneBuffers* scene, const Lights* lights, uint px, uint py,
+                  uint sample_index) {
   __global const EmissiveTriangle* emitters = lights->emitters;
   (void)emitters;
   __global const TriangleGeom* tris = scene->tris;
+  Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
+  float jx = sampler_next(&smp);
+  float jy = sampler_next(&smp);
+  /* The lens pair (dimensions 2, 3) is drawn only for a thin-lens camera, skipped otherwise. */
+  float2 u_lens = (float2)(0.0f);
+  if (camera_has_lens(&params->camera)) u_lens = sampler_next_2d(&smp);
+  else sampler_skip_2d(&smp);
+  Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
+  RayCone cone = camera_cone(&params->camera, params->height);
 #ifdef CLPT_HIT_FILTER
   HitFilter filter;
   filter.scene = scene;
 #endif
-  Hit hit;
+
+  float3 radiance = (float3)(0.0f);
+  float3 throughput = (float3)(1.0f);
+  float alpha = 0.0f;
+  float prev_bsdf_pdf = 0.0f; /* 0: the previous vertex was the camera or a delta lobe (no MIS on
+                               * emission) */
+
+  for (uint depth = 0;; ++depth) {
+    Hit hit;
 #ifdef CLPT_HIT_FILTER
-  /* One seed for each ray this vertex may trace (always drawn, so the dimensions that follow
-   * do not depend on which rays were traced); only blended surfaces use them. */
+    /* One seed for each ray this vertex may trace (always drawn, so the dimensions that follow
+     * do not depend on which rays were traced); only blended surfaces use them. */
 #ifdef CLPT_HAS_ALPHA_BLEND
-  const uint seed_hit = (uint)(sampler_next(&st->smp) * 16777216.0f);
-  const uint seed_sun = (uint)(sampler_next(&st->smp) * 16777216.0f);
-  const uint seed_light = (uint)(sampler_next(&st->smp) * 16777216.0f);
+    const uint seed_hit = (uint)(sampler_next(&smp) * 16777216.0f);
+    const uint seed_sun = (uint)(sampler_next(&smp) * 16777216.0f);
+    const uint seed_light = (uint)(sampler_next(&smp) * 16777216.0f);
 #else
-  sampler_skip(&st->smp, 3u);
-  const uint seed_hit = 0u, seed_sun = 0u, seed_light = 0u;
+    sampler_skip(&smp, 3u);
+    const uint seed_hit = 0u, seed_sun = 0u, seed_light = 0u;
 #endif
-  (void)seed_sun;
-  (void)seed_light;
-  filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
-  filter.cone = st->cone;
+    (void)seed_sun;
+    (void)seed_light;
+    filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
+    filter.cone = cone;
 #endif
-  if (!intersect_closest(nodes, tris, &st->ray, &hit CLPT_TRACE_FILTER)) {
-    /* A transparent film shows no environment where camera rays escape (alpha 0 there); the
-     * environment still lights everything the camera sees. */
-    if (st->depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
-      st->radiance += st->throughput * escaped_radiance(params, lights, st->ray.direction, st->prev_bsdf_pdf);
-    return false;
-  }
-  if (st->depth == 0) st->alpha = 1.0f;
-
-  /* ---- Surface and material at the hit ---- */
-  const float cone_w = st->cone.width + st->cone.spread * hit.t; /* camera and BSDF rays are unit */
-  SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, st->ray.direction, cone_w);
-  Material mat = scene->materials[sh.material];
-  material_evaluate(scene, &sh, &mat);
-  float3 wo = -st->ray.direction;
-
-  /* ---- Emission found by the ray ---- */
-#ifdef CLPT_HAS_EMISSIVE
-  if (mat.flags & CLPT_MATERIAL_EMISSIVE) {
-    float3 le = emitted_radiance(&mat, sh.geometric_normal, wo);
-    float weight = 1.0f;
-    if (st->prev_bsdf_pdf > 0.0f) {
-      float cos_l = fabs(dot(sh.geometric_normal, wo));
-      /* The emitter sampler's pdf for this point, seen from the previous vertex. */
-      float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
-                                                 st->ray.origin, hit.t, cos_l);
-      weight = mis_power(st->prev_bsdf_pdf, pdf_light);
+    if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) {
+      /* A transparent film shows no environment where camera rays escape (alpha 0 there); the
+       * environment still lights everything the camera sees. */
+      if (depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
+        radiance += throughput * escaped_radiance(params, lights, ray.direction, prev_bsdf_pdf);
+      break;
     }
-    st->radiance += st->throughput * le * weight;
-  }
+    if (depth == 0) alpha = 1.0f;
+
+    /* ---- Surface and material at the hit ---- */
+    const float cone_w = cone.width + cone.spread * hit.t; /* camera and BSDF rays are unit */
+    SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
+    Material mat = scene->materials[sh.material];
+    material_evaluate(scene, &sh, &mat);
+    float3 wo = -ray.direction;
+
+    /* ---- Emission found by the ray ---- */
+#ifdef CLPT_HAS_EMISSIVE
+    if (mat.flags & CLPT_MATERIAL_EMISSIVE) {
+      float3 le = emitted_radiance(&mat, sh.geometric_normal, wo);
+      float weight = 1.0f;
+      if (prev_bsdf_pdf > 0.0f) {
+        float cos_l = fabs(dot(sh.geometric_normal, wo));
+        /* The emitter sampler's pdf for this point, seen from the previous vertex. */
+        float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
+                                                   ray.origin, hit.t, cos_l);
+        weight = mis_power(prev_bsdf_pdf, pdf_light);
+      }
+      radiance += throughput * le * weight;
+    }
 #endif
-  if (st->depth >= params->max_depth) return false;
+    if (depth >= params->max_depth) break;
 
-  /* Shade on the side the ray came from (surfaces are treated as two-sided for reflection). */
-  float3 ng = sh.geometric_normal;
-  float3 ns = sh.shading_normal;
-  if (dot(ng, wo) < 0.0f) {
-    ng = -ng;
-    ns = -ns;
-  }
-  /* A shading normal that hides wo (interpolation on silhouettes, normal maps) would make the
-   * BRDF black. */
-  if (dot(ns, wo) <= 0.0f) ns = ng;
-  /* Shadow rays start with the cone at this point. */
-  RayCone here;
-  here.width = cone_w;
-  here.spread = st->cone.spread;
+    /* Shade on the side the ray came from (surfaces are treated as two-sided for reflection). */
+    float3 ng = sh.geometric_normal;
+    float3 ns = sh.shading_normal;
+    if (dot(ng, wo) < 0.0f) {
+      ng = -ng;
+      ns = -ns;
+    }
+    /* A shading normal that hides wo (interpolation on silhouettes, normal maps) would make the
+     * BRDF black. */
+    if (dot(ns, wo) <= 0.0f) ns = ng;
+    /* Shadow rays start with the cone at this point. */
+    RayCone here;
+    here.width = cone_w;
+    here.spread = cone.spread;
 
-  /* Every light's sample numbers, drawn whether or not the scene has the light (fixed
-   * dimensions per vertex). Two-dimensional samples come from one Sobol pair each
-   * (sampler_next_2d starts at an even dimension); the 1D choices are paired too: punctual
-   * light with emitter pick, BSDF lobe with Russian roulette. */
-  /* Numbers of lights a kernel variant lacks are skipped, not computed. */
+    /* Every light's sample numbers, drawn whether or not the scene has the light (fixed
+     * dimensions per vertex). Two-dimensional samples come from one Sobol pair each
+     * (sampler_next_2d starts at an even dimension); the 1D choices are paired too: punctual
+     * light with emitter pick, BSDF lobe with Russian roulette. */
+    /* Numbers of lights a kernel variant lacks are skipped, not computed. */
 #ifdef CLPT_HAS_SUN
-  const float2 u_sun = sampler_next_2d(&st->smp);
+    const float2 u_sun = sampler_next_2d(&smp);
 #else
-  sampler_skip_2d(&st->smp);
-  const float2 u_sun = (float2)(0.0f);
+    sampler_skip_2d(&smp);
+    const float2 u_sun = (float2)(0.0f);
 #endif
 #ifdef CLPT_HAS_ENVIRONMENT
-  const float2 u_env = sampler_next_2d(&st->smp);
+    const float2 u_env = sampler_next_2d(&smp);
 #else
-  sampler_skip_2d(&st->smp);
-  const float2 u_env = (float2)(0.0f);
+    sampler_skip_2d(&smp);
+    const float2 u_env = (float2)(0.0f);
 #endif
 #if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
-  const float2 u_picks = sampler_next_2d(&st->smp);
+    const float2 u_picks = sampler_next_2d(&smp);
 #else
-  sampler_skip_2d(&st->smp);
-  const float2 u_picks = (float2)(0.0f);
+    sampler_skip_2d(&smp);
+    const float2 u_picks = (float2)(0.0f);
 #endif
-  const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
-  const float u_env0 = u_env.x, u_env1 = u_env.y;
-  const float u_punctual = u_picks.x;
-  (void)u_sun0;
-  (void)u_sun1;
-  (void)u_env0;
-  (void)u_env1;
-  (void)u_punctual;
+    const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
+    const float u_env0 = u_env.x, u_env1 = u_env.y;
+    const float u_punctual = u_picks.x;
+    (void)u_sun0;
+    (void)u_sun1;
+    (void)u_env0;
+    (void)u_env1;
+    (void)u_punctual;
 
-  /* ---- Sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays) ---- */
+    /* ---- Sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays) ---- */
 #ifdef CLPT_HAS_SUN
-  {
-    const float omc = params->sun_one_minus_cos;
-    const float3 axis = xyz(params->sun_direction);
-    float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
-    /* A dark sun (the viewer's "Add a sun" before it is turned up) traces no shadow ray. */
-    if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
-      float pdf_bsdf;
-      float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-      if (max_component(f_cos) > 0.0f) {
-        Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
-#ifdef CLPT_HIT_FILTER
-        filter.seed = hash_u32(seed_sun + 0x2545f491u);
-        filter.cone = here;
-#endif
-        if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
-          if (omc > 0.0f) {
-            const float pdf_light = sun_cone_pdf(omc);
-            st->radiance += st->throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
-                        (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-          } else {
-            st->radiance += st->throughput * f_cos * xyz(params->sun_radiance);
-          }
-        }
-      }
-    }
-  }
-#endif
-
-  /* ---- Environment map: importance-sampled, MIS against BSDF rays ---- */
-#ifdef CLPT_HAS_ENVIRONMENT
-  {
-    float3 wi, le;
-    float pdf_light;
-    if (lights->env.width > 0u &&
-        env_sample(&lights->env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
-        max_component(le) > 0.0f) {
-      float pdf_bsdf;
-      float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-      if (max_component(f_cos) > 0.0f) {
-        Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
-#ifdef CLPT_HIT_FILTER
-        filter.seed = hash_u32(seed_sun + 0x68bc21ebu);
-        filter.cone = here;
-#endif
-        if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
-          st->radiance += st->throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-      }
-    }
-  }
-#endif
-
-  /* ---- Point and spot lights: one chosen by power, delta (NEE only) ---- */
-#ifdef CLPT_HAS_PUNCTUAL
-  if (params->punctual_count > 0u) {
-    PunctualSample ps;
-    if (sample_punctual(lights->punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
-      const float3 to_light = ps.position - sh.position;
-      const float3 wi = normalize(to_light);
-      if (dot(ng, wi) > 0.0f) {
+    {
+      const float omc = params->sun_one_minus_cos;
+      const float3 axis = xyz(params->sun_direction);
+      float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
+      /* A dark sun (the viewer's "Add a sun" before it is turned up) traces no shadow ray. */
+      if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
         float pdf_bsdf;
         float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
         if (max_component(f_cos) > 0.0f) {
-          /* The shadow ray ends at the light (t = 1 along the unnormalised direction). */
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-          shadow.direction = ps.position - shadow.origin;
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
 #ifdef CLPT_HIT_FILTER
-          filter.seed = hash_u32(seed_light + 0x5bd1e995u);
-          filter.cone = here;
-#endif
-          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
-            st->radiance += st->throughput * f_cos * ps.radiance;
-        }
-      }
-    }
-  }
-#endif
-
-  /* ---- Emissive triangles: next-event estimation with MIS ---- */
-  const float u_pick = u_picks.y;
-#ifdef CLPT_HAS_EMISSIVE
-  const float2 u_em = sampler_next_2d(&st->smp);
-#else
-  sampler_skip_2d(&st->smp);
-  const float2 u_em = (float2)(0.0f);
-#endif
-  const float u_em0 = u_em.x;
-  const float u_em1 = u_em.y;
-  (void)u_pick;
-  (void)u_em0;
-  (void)u_em1;
-#ifdef CLPT_HAS_EMISSIVE
-  if (params->emissive_count > 0u) {
-    const float u0 = u_em0, u1 = u_em1;
-    LightSample ls;
-    if (sample_emissive(emitters, params->emissive_count, tris, scene->shade, scene->materials,
-                        params->emissive_total_power, sh.position, u_pick, u0, u1, &ls) &&
-        max_component(ls.radiance) > 0.0f) {
-      float3 to_light = ls.position - sh.position;
-      float dist2 = dot(to_light, to_light);
-      float dist = sqrt(dist2);
-      float3 wi = to_light / dist;
-#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
-      {
-        /* Emission texture and coverage at the light point, seen from here. */
-        const float light_w = here.width + here.spread * dist;
-#ifdef CLPT_HAS_TEXTURES
-        __global const Material* lm = scene->materials + scene->shade[ls.triangle].material;
-        const TextureRef er = lm->emissive_texture;
-        if (er.texture != CLPT_INVALID_INDEX) {
-          const SurfaceHit lh = surface_at(scene, ls.triangle, ls.u, ls.v, wi, light_w);
-          ls.radiance *= xyz(surface_texture(scene, &lh, &er, true));
-        }
-#endif
-#ifdef CLPT_HAS_ALPHA
-        ls.radiance *= material_coverage(scene, ls.triangle, ls.u, ls.v, wi, light_w);
-#endif
-      }
-#endif
-      float cos_l = fabs(dot(ls.normal, wi));
-      if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
-        float pdf_bsdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-        if (max_component(f_cos) > 0.0f) {
-          /* The shadow ray ends at the light point moved off the light towards us, so it can
-           * neither stop short of the light nor hit the light itself. */
-          float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
-                                                      ls.position_error);
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-          shadow.direction = light_point - shadow.origin;
-#ifdef CLPT_HIT_FILTER
-          filter.seed = hash_u32(seed_light + 0x1b873593u);
+          filter.seed = hash_u32(seed_sun + 0x2545f491u);
           filter.cone = here;
 #endif
           if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
-            float pdf_light = ls.pdf_area * dist2 / cos_l;
-            st->radiance += st->throughput * f_cos * ls.radiance *
-                        (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+            if (omc > 0.0f) {
+              const float pdf_light = sun_cone_pdf(omc);
+              radiance += throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
+                          (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+            } else {
+              radiance += throughput * f_cos * xyz(params->sun_radiance);
+            }
           }
         }
       }
     }
-  }
 #endif
 
-  /* ---- Continue the path: BSDF sampling ---- */
-  const float2 u_lobe_rr = sampler_next_2d(&st->smp);
-  const float2 u_dir = sampler_next_2d(&st->smp);
-  float u_lobe = u_lobe_rr.x;
-  float u0 = u_dir.x;
-  float u1 = u_dir.y;
-  BsdfSample bs;
-  if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) return false;
-  if (dot(bs.wi, ng) <= 0.0f) return false; /* below the geometric surface: no reflection */
-  st->throughput *= bs.weight;
-  /* A delta lobe (a smooth material's mirror) is invisible to light sampling, so what its ray
-   * finds takes the full contribution: pdf 0, as for a camera ray. */
-  st->prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
-  /* The cone continues from here, widened by the lobe (kernels/material.cl); a mirror keeps
-   * its spread. */
-  st->cone.width = cone_w;
-  st->cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
+    /* ---- Environment map: importance-sampled, MIS against BSDF rays ---- */
+#ifdef CLPT_HAS_ENVIRONMENT
+    {
+      float3 wi, le;
+      float pdf_light;
+      if (lights->env.width > 0u &&
+          env_sample(&lights->env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
+          max_component(le) > 0.0f) {
+        float pdf_bsdf;
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+        if (max_component(f_cos) > 0.0f) {
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
+#ifdef CLPT_HIT_FILTER
+          filter.seed = hash_u32(seed_sun + 0x68bc21ebu);
+          filter.cone = here;
+#endif
+          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
+            radiance += throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+        }
+      }
+    }
+#endif
 
-  /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
-  float u_rr = u_lobe_rr.y;
-  if (st->depth >= 2u) {
-    float survive = fmin(max_component(st->throughput), 0.95f);
-    if (!(u_rr < survive)) return false;
-    st->throughput /= survive;
-  }
-  st->ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
-  ++st->depth;
-  return true;
-}
+    /* ---- Point and spot lights: one chosen by power, delta (NEE only) ---- */
+#ifdef CLPT_HAS_PUNCTUAL
+    if (params->punctual_count > 0u) {
+      PunctualSample ps;
+      if (sample_punctual(lights->punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
+        const float3 to_light = ps.position - sh.position;
+        const float3 wi = normalize(to_light);
+        if (dot(ng, wi) > 0.0f) {
+          float pdf_bsdf;
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+          if (max_component(f_cos) > 0.0f) {
+            /* The shadow ray ends at the light (t = 1 along the unnormalised direction). */
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
+            shadow.direction = ps.position - shadow.origin;
+#ifdef CLPT_HIT_FILTER
+            filter.seed = hash_u32(seed_light + 0x5bd1e995u);
+            filter.cone = here;
+#endif
+            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
+              radiance += throughput * f_cos * ps.radiance;
+          }
+        }
+      }
+    }
+#endif
 
-float4 trace_path(__constant const RenderParams* params, __global const ClptNode* nodes,
-                  const SceneBuffers* scene, const Lights* lights, uint px, uint py,
-                  uint sample_index) {
-  PathState st;
-  path_start(&st, params, px, py, sample_index);
-  while (path_bounce(&st, params, nodes, scene, lights)) {
+    /* ---- Emissive triangles: next-event estimation with MIS ---- */
+    const float u_pick = u_picks.y;
+#ifdef CLPT_HAS_EMISSIVE
+    const float2 u_em = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_em = (float2)(0.0f);
+#endif
+    const float u_em0 = u_em.x;
+    const float u_em1 = u_em.y;
+    (void)u_pick;
+    (void)u_em0;
+    (void)u_em1;
+#ifdef CLPT_HAS_EMISSIVE
+    if (params->emissive_count > 0u) {
+      const float u0 = u_em0, u1 = u_em1;
+      LightSample ls;
+      if (sample_emissive(emitters, params->emissive_count, tris, scene->shade, scene->materials,
+                          params->emissive_total_power, sh.position, u_pick, u0, u1, &ls) &&
+          max_component(ls.radiance) > 0.0f) {
+        float3 to_light = ls.position - sh.position;
+        float dist2 = dot(to_light, to_light);
+        float dist = sqrt(dist2);
+        float3 wi = to_light / dist;
+#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
+        {
+          /* Emission texture and coverage at the light point, seen from here. */
+          const float light_w = here.width + here.spread * dist;
+#ifdef CLPT_HAS_TEXTURES
+          __global const Material* lm = scene->materials + scene->shade[ls.triangle].material;
+          const TextureRef er = lm->emissive_texture;
+          if (er.texture != CLPT_INVALID_INDEX) {
+            const SurfaceHit lh = surface_at(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+            ls.radiance *= xyz(surface_texture(scene, &lh, &er, true));
+          }
+#endif
+#ifdef CLPT_HAS_ALPHA
+          ls.radiance *= material_coverage(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+#endif
+        }
+#endif
+        float cos_l = fabs(dot(ls.normal, wi));
+        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
+          float pdf_bsdf;
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+          if (max_component(f_cos) > 0.0f) {
+            /* The shadow ray ends at the light point moved off the light towards us, so it can
+             * neither stop short of the light nor hit the light itself. */
+            float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
+                                                        ls.position_error);
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
+            shadow.direction = light_point - shadow.origin;
+#ifdef CLPT_HIT_FILTER
+            filter.seed = hash_u32(seed_light + 0x1b873593u);
+            filter.cone = here;
+#endif
+            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
+              float pdf_light = ls.pdf_area * dist2 / cos_l;
+              radiance += throughput * f_cos * ls.radiance *
+                          (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+            }
+          }
+        }
+      }
+    }
+#endif
+
+    /* ---- Continue the path: BSDF sampling ---- */
+    const float2 u_lobe_rr = sampler_next_2d(&smp);
+    const float2 u_dir = sampler_next_2d(&smp);
+    float u_lobe = u_lobe_rr.x;
+    float u0 = u_dir.x;
+    float u1 = u_dir.y;
+    BsdfSample bs;
+    if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) break;
+    if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
+    throughput *= bs.weight;
+    /* A delta lobe (a smooth material's mirror) is invisible to light sampling, so what its ray
+     * finds takes the full contribution: pdf 0, as for a camera ray. */
+    prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
+    /* The cone continues from here, widened by the lobe (kernels/material.cl); a mirror keeps
+     * its spread. */
+    cone.width = cone_w;
+    cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
+
+    /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
+    float u_rr = u_lobe_rr.y;
+    if (depth >= 2u) {
+      float survive = fmin(max_component(throughput), 0.95f);
+      if (!(u_rr < survive)) break;
+      throughput /= survive;
+    }
+    ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
   }
+
   /* A non-finite sample is dropped by the kernel (below), which counts it. */
-  return (float4)(st.radiance, st.alpha);
+  return (float4)(radiance, alpha);
 }
 
 /* A non-finite sample would poison the pixel's sum forever: it is dropped (counted as black, alpha
@@ -423,13 +398,9 @@ float4 finite_sample(float4 v, uint* nonfinite) {
 }
 
 /* ---- Kernel: a band of rows (row_begin, row_count), every pixel `sample_count` samples ----
- * One work-item per pixel, tracing its samples one path after another; or, with
- * CLPT_PT_PERSISTENT, a fixed number of lanes dealing out the band's pixels: lane k of L takes
- * pixels k, k + L, k + 2L, … and traces their samples one path vertex at a time; when a path ends,
- * the lane starts the next one at once (the pixel's next sample, else its next pixel) instead of
- * waiting, as the one-pixel-per-work-item lanes do, for the warp's longest path (persistent threads,
- * Aila & Laine 2009; path regeneration, Novák et al. 2010). Either way each pixel's samples are one
- * work-item's, summed in the same order: the film is the same. */
+ * One work-item per pixel, tracing its samples one path after another. (A persistent schedule with
+ * path regeneration, lanes dealing out pixels and starting a new path as soon as one ends, was
+ * measured on the H100 at 0.79-0.97x of this one and removed: tests/bench/RESULTS.md.) */
 __kernel void render(__constant const RenderParams* params, __global const ClptNode* nodes,
                      __global const TriangleGeom* tris, __global const TriangleShade* shade,
                      __global const uint* normals, __global const uint* tangents,
@@ -440,18 +411,9 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
                      __global const PunctualLight* punctual, __global const float4* env_texels,
                      __global const float* env_cdf, __global float4* film_sum,
                      __global uint* film_count, __global uint* nonfinite_count) {
-#ifdef CLPT_PT_PERSISTENT
-  const uint lanes = (uint)get_global_size(0);
-  const uint units = params->width * params->row_count;
-  uint unit = (uint)get_global_id(0);
-  if (unit >= units) return;
-  uint px = unit % params->width;
-  uint py = params->row_begin + unit / params->width;
-#else
   const uint px = (uint)get_global_id(0);
   const uint py = params->row_begin + (uint)get_global_id(1);
   if (px >= params->width || py >= params->height) return;
-#endif
   SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
                                      texture_levels, texels);
   Lights lights;
@@ -460,32 +422,10 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
   lights.env = env_light(params, env_texels, env_cdf);
   float4 sum = (float4)(0.0f);
   uint nonfinite = 0u;
-#ifdef CLPT_PT_PERSISTENT
-  uint i = 0u;
-  PathState st;
-  path_start(&st, params, px, py, params->sample_begin);
-  for (;;) {
-    if (path_bounce(&st, params, nodes, &scene, &lights)) continue;
-    sum += finite_sample((float4)(st.radiance, st.alpha), &nonfinite);
-    if (++i == params->sample_count) {
-      const uint pixel = py * params->width + px;
-      film_sum[pixel] += sum;
-      film_count[pixel] += params->sample_count;
-      sum = (float4)(0.0f);
-      i = 0u;
-      unit += lanes;
-      if (unit >= units) break;
-      px = unit % params->width;
-      py = params->row_begin + unit / params->width;
-    }
-    path_start(&st, params, px, py, params->sample_begin + i);
-  }
-#else
   for (uint i = 0; i < params->sample_count; ++i)
     sum += finite_sample(trace_path(params, nodes, &scene, &lights, px, py, params->sample_begin + i), &nonfinite);
   const uint pixel = py * params->width + px;
   film_sum[pixel] += sum;
   film_count[pixel] += params->sample_count;
-#endif
   if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
 }

@@ -26,11 +26,7 @@ DeviceBuffer upload(cl_context ctx, const std::vector<T>& data, const char* what
 constexpr double kTargetLaunchSecondsGpu = 0.03;
 constexpr double kTargetLaunchSecondsCpu = 0.25;
 constexpr size_t kCpuWorkGroupWidth = 64;
-// Persistent schedule: work-groups of this many work-items, this many groups per compute unit.
-constexpr size_t kPersistentGroup = 64;
-constexpr uint32_t kPersistentGroupsPerCu = 8;
-// The GPU defaults (Auto), from the H100 measurements in tests/bench/RESULTS.md.
-constexpr PtSchedule kGpuSchedule = PtSchedule::Pixel;
+// The GPU default (Auto), from the H100 measurements in tests/bench/RESULTS.md.
 constexpr TravStack kGpuTravStack = TravStack::TNear;
 
 // An environment variable's value if it is one of `a`, `b` (else nullptr; unset: nullptr).
@@ -74,12 +70,11 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
 }
 
 std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide,
-                                    bool persistent, bool tnear) {
+                                    bool tnear) {
   // The traversal stack holds at most one entry per inner level below the root (bvh.h, wide_bvh.h).
   std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);
   if (wide) opts += " -DCLPT_BVH_WIDE";
   else if (tnear) opts += " -DCLPT_TRAV_STACK_TNEAR";
-  if (persistent) opts += " -DCLPT_PT_PERSISTENT";
   std::string features = feature_defines(feature_bits);
   if (!features.empty()) opts += " " + features;
   if (werror) opts += " -Werror";
@@ -163,23 +158,6 @@ Renderer::Renderer(const DeviceEntry& device, const KernelSources& sources, cons
 
 void Renderer::resolve_kernel_variant(bool gpu) {
   // Auto: what the benchmarks measured faster on each kind of device (tests/bench/RESULTS.md).
-  PtSchedule schedule = config_.schedule;
-  if (schedule == PtSchedule::Auto) {
-    const char* v = env_choice("CLPT_PT_SCHEDULE", "pixel", "persistent");
-    schedule = v ? (std::strcmp(v, "persistent") == 0 ? PtSchedule::Persistent : PtSchedule::Pixel)
-                 : (gpu ? kGpuSchedule : PtSchedule::Pixel);
-  }
-  persistent_ = schedule == PtSchedule::Persistent;
-  uint32_t groups = config_.groups_per_cu;
-  if (groups == 0) {
-    const char* g = std::getenv("CLPT_PT_GROUPS_PER_CU");
-    groups = g && *g ? static_cast<uint32_t>(std::strtoul(g, nullptr, 10)) : kPersistentGroupsPerCu;
-    if (groups == 0 || groups > 1024) {
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_GROUPS_PER_CU=") + g + ": expected 1…1024");
-    }
-  }
-  const size_t units = std::max<size_t>(1, queue_->device().info.compute_units);
-  persistent_lanes_ = units * groups * kPersistentGroup;
   TravStack stack = config_.trav_stack;
   if (stack == TravStack::Auto) {
     const char* v = env_choice("CLPT_TRAV_STACK", "slot", "tnear");
@@ -193,7 +171,7 @@ void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
   const std::string source = sources_->preprocess("integrator.cl");
   const std::string options =
-      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, persistent_, tnear_);
+      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, tnear_);
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;
@@ -250,15 +228,6 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
                   emitters_.get(), punctual_.get(), env_texels_.get(), env_cdf_.get(),
                   film_sum_.get(), film_count_.get(), nonfinite_.get());
-  if (persistent_) {
-    // A fixed number of lanes (at most one per pixel of the band), 1D; the kernel deals the pixels.
-    const size_t units = size_t(config_.width) * rows;
-    const size_t global = std::min(persistent_lanes_, (units + kPersistentGroup - 1) / kPersistentGroup * kPersistentGroup);
-    const size_t local = kPersistentGroup;
-    check_cl(clEnqueueNDRangeKernel(q, kernel_, 1, nullptr, &global, &local, 0, nullptr, nullptr),
-             "clEnqueueNDRangeKernel", "launching the render kernel");
-    return;
-  }
   // On a CPU a fixed work-group shape (the kernel skips the padding): PoCL compiles a kernel per
   // work-group size at its first launch, and letting it choose from the global size made every new
   // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice.

@@ -15,14 +15,6 @@
 
 namespace clpt {
 
-// How the render kernel maps work to work-items (RendererConfig::schedule; env CLPT_PT_SCHEDULE =
-// pixel | persistent overrides Auto):
-//   Pixel       one work-item per pixel, each tracing the launch's samples one path after another;
-//   Persistent  a fixed number of work-items (groups_per_cu work-groups of 64 per compute unit;
-//               env CLPT_PT_GROUPS_PER_CU), each taking pixels in turn and starting its next path as
-//               soon as the current one ends (path regeneration), so a warp does not wait for its
-//               longest path (kernels/integrator.cl, CLPT_PT_PERSISTENT). The same film either way.
-enum class PtSchedule { Auto, Pixel, Persistent };
 // The binary BVH's traversal stack (env CLPT_TRAV_STACK = slot | tnear overrides Auto): node slots
 // (the box is re-tested at a pop) or (child, count, entry t) (kernels/intersect.cl,
 // CLPT_TRAV_STACK_TNEAR). Ignored with the wide BVH.
@@ -38,8 +30,6 @@ struct RendererConfig {
   uint32_t flags = CLPT_RENDER_ENERGY_COMPENSATION;  // CLPT_RENDER_* (kernels/shared/layout.h)
   std::string cache_dir;            // "" = no program cache
   bool kernel_werror = false;
-  PtSchedule schedule = PtSchedule::Auto;
-  uint32_t groups_per_cu = 0;  // Persistent: work-groups per compute unit (0: the default, 8)
   TravStack trav_stack = TravStack::Auto;
 };
 
@@ -106,18 +96,17 @@ class Renderer {
 
   // The options the render kernel is built with (features, stack size, …). wide: the compressed
   // 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
-  // persistent: CLPT_PT_PERSISTENT; tnear: CLPT_TRAV_STACK_TNEAR (binary BVH only).
+  // tnear: CLPT_TRAV_STACK_TNEAR (binary BVH only).
   static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror, bool wide = false,
-                                   bool persistent = false, bool tnear = false);
-  // The schedule and stack this renderer's kernel uses (Auto resolved for its device).
-  bool persistent() const { return persistent_; }
+                                   bool tnear = false);
+  // The traversal stack this renderer's kernel uses (Auto resolved for its device).
   bool tnear_stack() const { return tnear_; }
 
  private:
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
   void build_kernel(uint32_t features);  // (re)builds program_ and kernel_ for these features
-  void resolve_kernel_variant(bool gpu);  // persistent_, persistent_lanes_, tnear_ from config and env
+  void resolve_kernel_variant(bool gpu);  // tnear_ from config and env
 
   RendererConfig config_;
   std::unique_ptr<DeviceQueue> queue_;
@@ -131,8 +120,6 @@ class Renderer {
   uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
   uint32_t bvh_depth_ = 0;  // of the BVH the kernel traverses
   bool wide_bvh_ = false;   // traverses PackedScene::wide_nodes (CLPT_BVH_WIDE): use_wide_bvh
-  bool persistent_ = false;  // PtSchedule::Persistent
-  size_t persistent_lanes_ = 0;  // work-items of a persistent launch
   bool tnear_ = false;       // TravStack::TNear
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset

@@ -533,7 +533,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // --only takes a comma-separated list of sections; "options", "pt" and "schedule" run only when named.
+  // --only takes a comma-separated list of sections; "options", "pt" and "stack" run only when named.
   auto named = [&](const char* name) { return ("," + o.only + ",").find("," + std::string(name) + ",") != std::string::npos; };
   auto want = [&](const char* name) { return o.only.empty() || named(name); };
 
@@ -834,28 +834,21 @@ int main(int argc, char** argv) {
     }
   }
 
-  if (named("schedule")) {
-    // The render kernel's schedule and traversal stack (host/render/renderer.h: CLPT_PT_SCHEDULE,
-    // CLPT_PT_GROUPS_PER_CU, CLPT_TRAV_STACK, read when a renderer is created): path-tracing
-    // samples/s of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH
-    // everywhere (the t-near stack is the binary traversal's).
+  if (named("stack")) {
+    // The binary traversal's stack (host/render/renderer.h: CLPT_TRAV_STACK, read when a renderer
+    // is created): path-tracing samples/s with node slots and with (child, count, entry t), both
+    // renderers alive and taking turns, best of 3 rounds. The binary BVH everywhere.
     const bool gpu = di.type == CLPT_DEVICE_GPU;
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
-    section(gpu ? "Kernel schedule: one pixel per work-item vs persistent lanes, 1920x1080, max depth 8, binary BVH"
-                : "Kernel schedule: one pixel per work-item vs persistent lanes, 256x256, max depth 8, binary BVH");
+    section(gpu ? "Traversal stack in the path tracer: slot vs t-near, 1920x1080, max depth 8, binary BVH"
+                : "Traversal stack in the path tracer: slot vs t-near, 256x256, max depth 8, binary BVH");
     const struct {
       const char* name;
-      const char* schedule;
-      const char* groups;
       const char* stack;
-    } variants[] = {{"pixel, slot stack", "pixel", "", "slot"},
-                    {"pixel, t-near stack", "pixel", "", "tnear"},
-                    {"persistent 8/CU, slot stack", "persistent", "8", "slot"},
-                    {"persistent 16/CU, t-near stack", "persistent", "16", "tnear"},
-                    {"persistent 32/CU, t-near stack", "persistent", "32", "tnear"}};
+    } variants[] = {{"slot stack", "slot"}, {"t-near stack", "tnear"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
-    std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to pixel, slot |\n|---|---|---:|---:|\n");
+    std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
     if (exists(grid)) scenes.push_back(grid);
@@ -864,15 +857,10 @@ int main(int argc, char** argv) {
       clpt_scene s = load(ctx, path);
       clpt_renderer r[kVariants];
       for (int v = 0; v < kVariants; ++v) {
-        setenv("CLPT_PT_SCHEDULE", variants[v].schedule, 1);
-        if (*variants[v].groups) setenv("CLPT_PT_GROUPS_PER_CU", variants[v].groups, 1);
-        else unsetenv("CLPT_PT_GROUPS_PER_CU");
         setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
         if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[v], hdr.c_str());
       }
-      unsetenv("CLPT_PT_SCHEDULE");
-      unsetenv("CLPT_PT_GROUPS_PER_CU");
       unsetenv("CLPT_TRAV_STACK");
       const std::vector<double> rate = best_rates(r, kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));

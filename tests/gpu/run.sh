@@ -25,11 +25,10 @@
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
-#   schedule clpt_bench --only schedule on NVIDIA: the path tracer's schedule (one pixel per work-item
-#           vs persistent lanes with path regeneration) and traversal stack (slot vs t-near), 1080p
+#   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal stack (slot vs t-near), 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
-#   ab      CLPT_GPU_AB_KERNELS (another commit's kernels/ folder) against this tree's, same host
+#   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
 #   hostile the hostile-ray stress tests on NVIDIA, failures in full
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
 #           CLPT_GPU_STRESS_TIMEOUT, default 420 s)
@@ -110,11 +109,11 @@ for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
   note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
 done
 fi
-# The path tracer's kernel schedule and traversal stack (issue #3), NVIDIA only.
-if want schedule; then
-  timeout 240 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only schedule \
-    > "$out/logs/bench-schedule.md" 2>&1
-  note ""; note "### clpt_bench --device nvidia --only schedule (exit $?)"; cat "$out/logs/bench-schedule.md" >> "$summary"
+# The path tracer's traversal stack (issue #3), NVIDIA only.
+if want stack; then
+  timeout 240 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
+    > "$out/logs/bench-stack.md" 2>&1
+  note ""; note "### clpt_bench --device nvidia --only stack (exit $?)"; cat "$out/logs/bench-stack.md" >> "$summary"
 fi
 # The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
 if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then

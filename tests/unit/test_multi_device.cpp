@@ -168,46 +168,6 @@ TEST(Renderer, RowBandsGiveTheSameFilm) {
   EXPECT_EQ(fa.counts, fb.counts);
 }
 
-// The persistent schedule (lanes dealing out pixels, path regeneration: kernels/integrator.cl)
-// computes the same samples and adds them in the same order per pixel as one work-item per pixel:
-// the films are equal bit for bit, with fewer lanes than pixels (each lane takes several), several
-// samples per launch, and in row bands (the band's pixels only).
-TEST(Renderer, PersistentScheduleGivesTheSameFilm) {
-  REQUIRE_SETUP();
-  TestSetup& s = setup();
-  constexpr uint32_t kSpp = 6;
-  const std::atomic<bool> kNeverCancel{false};
-  clpt::RendererConfig pixel = config(3);
-  pixel.schedule = clpt::PtSchedule::Pixel;
-  Renderer a(s.device, *s.sources, s.scene, s.packed, pixel);
-  a.render(kSpp, kNeverCancel);
-  ASSERT_FALSE(a.persistent());
-  clpt::RendererConfig persistent = config(3);
-  persistent.schedule = clpt::PtSchedule::Persistent;
-  persistent.groups_per_cu = 1;  // lanes = 64 per compute unit: fewer than the 32² pixels on a CPU
-  Renderer b(s.device, *s.sources, s.scene, s.packed, persistent);
-  ASSERT_TRUE(b.persistent());
-  EXPECT_NE(b.stats().build_options.find("-DCLPT_PT_PERSISTENT"), std::string::npos);
-  b.render(kSpp, kNeverCancel);
-  clpt::RendererConfig banded = persistent;
-  banded.samples_per_launch = 0;
-  banded.target_launch_seconds = 1e-9;  // one row a launch after the second pass
-  Renderer c(s.device, *s.sources, s.scene, s.packed, banded);
-  c.render(kSpp, kNeverCancel);
-  EXPECT_GT(c.stats().launches, uint64_t(kSpp));
-  // c adds one sample a launch: its baseline is the pixel schedule at one sample a launch.
-  clpt::RendererConfig pixel1 = config(1);
-  pixel1.schedule = clpt::PtSchedule::Pixel;
-  Renderer a1(s.device, *s.sources, s.scene, s.packed, pixel1);
-  a1.render(kSpp, kNeverCancel);
-  const Film fa = read(a), fb = read(b), fc = read(c), fa1 = read(a1);
-  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
-  EXPECT_EQ(fa.counts, fb.counts);
-  EXPECT_EQ(0, std::memcmp(fa1.sums.data(), fc.sums.data(), fa1.sums.size() * sizeof(float)));
-  EXPECT_EQ(fa1.counts, fc.counts);
-  EXPECT_EQ(a.stats().nonfinite_samples + b.stats().nonfinite_samples + c.stats().nonfinite_samples, 0u);
-}
-
 // The t-near stack (binary BVH: kernels/intersect.cl, CLPT_TRAV_STACK_TNEAR) finds the same closest
 // hits but for exact ties in t between triangles (a quad's diagonal), where the other triangle of
 // the same flat, same-material quad may win: the films agree to float rounding in every pixel.
