@@ -66,6 +66,10 @@ struct HostHit {
   float t = 0.0f;
   float u = 0.0f, v = 0.0f;              // barycentrics of v1 and v2
   uint32_t triangle = CLPT_INVALID_INDEX; // index into `triangles` (leaf order)
+  // A bound on |t − the exact t| of this computed t (pbrt-v4's δt, the conservative-t test's, plus
+  // the rounding of the far-origin / huge-direction step back to the caller's ray): another
+  // implementation's t for the same hit, rounded differently, lies within twice this of t.
+  float t_error = 0.0f;
 };
 
 // Watertight ray–triangle test (Woop, Benthin & Wald 2013), float32, the same operations as the

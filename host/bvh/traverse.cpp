@@ -150,6 +150,7 @@ inline bool triangle(const RayPre& r, const TriangleGeom& tri, float tmax, HostH
     const float max_e = std::fmax(std::fabs(u), std::fmax(std::fabs(v), std::fabs(w)));
     const float delta_t = 3.0f * (g3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * std::fabs(rcp);
     if (!(t > delta_t)) return false;
+    hit->t_error = delta_t;
   }
   hit->t = t;
   hit->u = v * rcp;
@@ -335,6 +336,19 @@ bool traverse_from(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const 
   }
 }
 
+// A hit found on the moved / rescaled ray of reorigin, back on the caller's ray: t = (shift + t) · scale
+// (as the kernel does), the error bound grown by the rounding of the sum (an ulp of each term).
+void back_to_ray(HostHit* hit, bool found, float shift, float scale, float tmax) {
+  if (shift == 0.0f && scale == 1.0f) return;
+  if (!found) {
+    hit->t = tmax;
+    return;
+  }
+  const float sum = shift + hit->t;
+  hit->t_error = (hit->t_error + 0x1p-23f * std::fabs(shift) + 0x1p-23f * std::fabs(sum)) * scale;
+  hit->t = sum * scale;
+}
+
 template <bool kAny>
 bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostRay& ray, HostHit* hit,
               TraversalStats* stats) {
@@ -347,7 +361,7 @@ bool traverse(const Bvh& bvh, const std::vector<TriangleGeom>& tris, const HostR
   if (root_box(bvh, lo, hi) && !reorigin(lo, hi, &local, &shift, &scale)) return false;
   hit->t = local.tmax;
   const bool found = traverse_from<kAny>(bvh, tris, local, hit, stats);
-  if (shift != 0.0f || scale != 1.0f) hit->t = found ? (shift + hit->t) * scale : ray.tmax;  // back to its own t
+  back_to_ray(hit, found, shift, scale, ray.tmax);
   return found;
 }
 
@@ -437,7 +451,7 @@ bool traverse_wide(const WideBvh& bvh, const std::vector<TriangleGeom>& tris, co
   if (lo[0] <= hi[0] && !reorigin(lo, hi, &local, &shift, &scale)) return false;
   hit->t = local.tmax;
   const bool found = traverse_wide_from<kAny>(bvh, tris, local, hit, stats);
-  if (shift != 0.0f || scale != 1.0f) hit->t = found ? (shift + hit->t) * scale : ray.tmax;
+  back_to_ray(hit, found, shift, scale, ray.tmax);
   return found;
 }
 
@@ -495,7 +509,7 @@ HostHit intersect_brute_force(const std::vector<TriangleGeom>& triangles, const 
   for (uint32_t i = 0; i < triangles.size(); ++i) {
     if (triangle(r, triangles[i], hit.t, &hit)) hit.triangle = i, found = true;
   }
-  if (shift != 0.0f || scale != 1.0f) hit.t = found ? (shift + hit.t) * scale : ray.tmax;
+  back_to_ray(&hit, found, shift, scale, ray.tmax);
   return hit;
 }
 

@@ -145,16 +145,18 @@ double work(const stress::TraceScene& sc, const std::vector<RayRecord>& rays, bo
   return rays.empty() ? 0.0 : double(st.triangles + st.nodes) / double(rays.size());
 }
 
-// Hit or miss alike, and the same t up to a few ulps: the kernel is built like the renderer's,
-// without -cl-fp32-correctly-rounded-divide-sqrt, and NVIDIA's default division is not exact.
-// Plus two ulps of the subnormal spacing (2^-149): rays of huge directions (×1e38) have t of
-// ~1e-38 and below, where a float's precision is absolute and an ulp of the division before the
-// final ×2^-64 (intersect.cl, clpt_reorigin) rounds to more than 1e-5 of t (on NVIDIA, 1 of 1260
-// such hits before this margin).
+// Hit or miss alike, and the same t: within 1e-5 of t (the kernel is built like the renderer's,
+// without -cl-fp32-correctly-rounded-divide-sqrt, and NVIDIA's default division is not exact),
+// or within twice the host's error bound of its t (HostHit::t_error: both t's lie within their
+// bound of the exact t; it grows where the edge functions or the t sum cancel, as for rays of huge
+// directions (×1e38), whose t are ~1e-38, where NVIDIA once differed by 2.6e-5 of t on the same
+// triangle), plus two ulps of the subnormal spacing (2^-149) for the final ×2^-64 of such rays.
+float hit_tolerance(const clpt::HostHit& h) {
+  return 1e-5f * std::fabs(h.t) + 2.0f * h.t_error + 2.0f * std::numeric_limits<float>::denorm_min();
+}
 bool same_hit(const HitRecord& d, const clpt::HostHit& h) {
   if ((d.triangle == CLPT_INVALID_INDEX) != (h.triangle == CLPT_INVALID_INDEX)) return false;
-  return d.triangle == CLPT_INVALID_INDEX ||
-         std::fabs(d.t - h.t) <= 1e-5f * std::fabs(h.t) + 2.0f * std::numeric_limits<float>::denorm_min();
+  return d.triangle == CLPT_INVALID_INDEX || std::fabs(d.t - h.t) <= hit_tolerance(h);
 }
 
 TEST(HostileRays, TerminateWithTheRightAnswer) {
@@ -189,6 +191,7 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
     std::vector<HitRecord> hits = dev->closest(rays, &tc, reps);
     std::vector<uint32_t> any = dev->any(rays, &ta, reps);
     size_t hit = 0, mismatch = 0, subnormal = 0;  // subnormal: host-checked hits with |t| < FLT_MIN
+    double worst_tol = 0.0;  // largest |device t − host t| / hit_tolerance on the same triangle
     const size_t host_stride = (stress::long_mode() ? 16 * stress::long_factor() : 1) * (c.invalid ? 1 : 8);
     for (size_t i = 0; i < rays.size(); ++i) {
       hit += hits[i].triangle != CLPT_INVALID_INDEX;
@@ -197,11 +200,15 @@ TEST(HostileRays, TerminateWithTheRightAnswer) {
       clpt::HostHit h = clpt::intersect_closest(sc.bvh, sc.tris, stress::host_ray(rays[i]));
       stress::totals().host_rays += 1;
       subnormal += h.triangle != CLPT_INVALID_INDEX && std::fabs(h.t) < FLT_MIN;
+      if (h.triangle != CLPT_INVALID_INDEX && hits[i].triangle == h.triangle)
+        worst_tol = std::max(worst_tol, double(std::fabs(hits[i].t - h.t)) / double(hit_tolerance(h)));
       if (!same_hit(hits[i], h) && ++mismatch <= 4)
-        std::printf("  %s, ray %zu: device t %.9g (triangle %u), host t %.9g (triangle %u)\n", c.name.c_str(), i,
-                    double(hits[i].t), hits[i].triangle, double(h.t), h.triangle);
+        std::printf("  %s, ray %zu: device t %.9g (triangle %u), host t %.9g ± %.3g (triangle %u)\n", c.name.c_str(),
+                    i, double(hits[i].t), hits[i].triangle, double(h.t), double(h.t_error), h.triangle);
     }
     if (subnormal) std::printf("  %s: %zu host-checked hits have a subnormal t\n", c.name.c_str(), subnormal);
+    if (worst_tol > 0.0)
+      std::printf("  %s: largest |device t - host t| / tolerance on the same triangle %.3g\n", c.name.c_str(), worst_tol);
     if (c.invalid) {
       EXPECT_EQ(hit, 0u) << c.name;
     } else {
