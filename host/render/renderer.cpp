@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <initializer_list>
 
 namespace clpt {
 namespace {
@@ -29,13 +31,16 @@ constexpr size_t kCpuWorkGroupWidth = 64;
 // The GPU default (Auto), from the H100 measurements in tests/bench/RESULTS.md.
 constexpr TravStack kGpuTravStack = TravStack::TNear;
 
-// An environment variable's value if it is one of `a`, `b` (else nullptr; unset: nullptr).
-const char* env_choice(const char* name, const char* a, const char* b) {
+// An environment variable's value if it is one of `choices` (else an error; unset: nullptr).
+const char* env_choice(const char* name, std::initializer_list<const char*> choices) {
   const char* v = std::getenv(name);
   if (!v || !*v) return nullptr;
-  if (std::strcmp(v, a) == 0) return a;
-  if (std::strcmp(v, b) == 0) return b;
-  fail(CLPT_ERROR_INVALID_ARGUMENT, std::string(name) + "=" + v + ": expected " + a + " or " + b);
+  std::string expected;
+  for (const char* c : choices) {
+    if (std::strcmp(v, c) == 0) return c;
+    expected += (expected.empty() ? "" : " | ") + std::string(c);
+  }
+  fail(CLPT_ERROR_INVALID_ARGUMENT, std::string(name) + "=" + v + ": expected " + expected);
 }
 
 // FNV-1a, 64 bit: a stable hash of bytes (settings_hash; the same on every host).
@@ -70,11 +75,12 @@ Camera make_camera(const SceneCamera& c, uint32_t width, uint32_t height) {
 }
 
 std::string Renderer::build_options(uint32_t feature_bits, uint32_t bvh_depth, bool werror, bool wide,
-                                    bool tnear) {
+                                    TravStack stack) {
   // The traversal stack holds at most one entry per inner level below the root (bvh.h, wide_bvh.h).
   std::string opts = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(bvh_depth + 1);
   if (wide) opts += " -DCLPT_BVH_WIDE";
-  else if (tnear) opts += " -DCLPT_TRAV_STACK_TNEAR";
+  else if (stack == TravStack::TNear) opts += " -DCLPT_TRAV_STACK_TNEAR";
+  else if (stack == TravStack::WhileWhile) opts += " -DCLPT_TRAV_WHILE_WHILE";
   std::string features = feature_defines(feature_bits);
   if (!features.empty()) opts += " " + features;
   if (werror) opts += " -Werror";
@@ -160,18 +166,37 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   // Auto: what the benchmarks measured faster on each kind of device (tests/bench/RESULTS.md).
   TravStack stack = config_.trav_stack;
   if (stack == TravStack::Auto) {
-    const char* v = env_choice("CLPT_TRAV_STACK", "slot", "tnear");
-    stack = v ? (std::strcmp(v, "tnear") == 0 ? TravStack::TNear : TravStack::Slot)
-              : (gpu ? kGpuTravStack : TravStack::Slot);
+    const char* v = env_choice("CLPT_TRAV_STACK", {"slot", "tnear", "whilewhile"});
+    stack = !v ? (gpu ? kGpuTravStack : TravStack::Slot)
+               : std::strcmp(v, "tnear") == 0     ? TravStack::TNear
+               : std::strcmp(v, "whilewhile") == 0 ? TravStack::WhileWhile
+                                                   : TravStack::Slot;
   }
-  tnear_ = stack == TravStack::TNear && !wide_bvh_;
+  stack_ = wide_bvh_ ? TravStack::Slot : stack;
+  uint32_t wg[2] = {config_.work_group[0], config_.work_group[1]};
+  if (wg[0] == 0 && wg[1] == 0) {
+    if (const char* v = std::getenv("CLPT_PT_WORKGROUP"); v && *v) {
+      unsigned w = 0, h = 0;
+      char tail = 0;
+      if (std::sscanf(v, "%ux%u%c", &w, &h, &tail) != 2 || w == 0 || h == 0 || uint64_t(w) * h > 1024)
+        fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WORKGROUP=") + v + ": expected WxH, 1 ≤ W·H ≤ 1024");
+      wg[0] = w, wg[1] = h;
+    }
+  } else if (wg[0] == 0 || wg[1] == 0 || uint64_t(wg[0]) * wg[1] > 1024) {
+    fail(CLPT_ERROR_INVALID_ARGUMENT, "render work-group " + std::to_string(wg[0]) + "x" + std::to_string(wg[1]) +
+                                          ": expected W, H ≥ 1 and W·H ≤ 1024");
+  }
+  // Unset: the driver's choice on GPUs; on CPUs a fixed 64×1 (see launch).
+  if (wg[0] == 0 && !gpu) wg[0] = kCpuWorkGroupWidth, wg[1] = 1;
+  work_group_[0] = wg[0];
+  work_group_[1] = wg[1];
 }
 
 void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
   const std::string source = sources_->preprocess("integrator.cl");
   const std::string options =
-      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, tnear_);
+      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_);
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;
@@ -230,12 +255,15 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   film_sum_.get(), film_count_.get(), nonfinite_.get());
   // On a CPU a fixed work-group shape (the kernel skips the padding): PoCL compiles a kernel per
   // work-group size at its first launch, and letting it choose from the global size made every new
-  // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice.
-  const bool cpu = queue_->device().info.type != CLPT_DEVICE_GPU;
-  const size_t local[2] = {kCpuWorkGroupWidth, 1};
+  // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice unless a
+  // shape is configured. A fixed shape pads the global size to whole groups; the kernel skips the
+  // padding.
+  const size_t local[2] = {work_group_[0], work_group_[1]};
+  const bool fixed = local[0] != 0;
   size_t global[2] = {config_.width, rows};
-  if (cpu) global[0] = (global[0] + kCpuWorkGroupWidth - 1) / kCpuWorkGroupWidth * kCpuWorkGroupWidth;
-  check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, cpu ? local : nullptr, 0, nullptr, nullptr),
+  if (fixed)
+    for (int k = 0; k < 2; ++k) global[k] = (global[k] + local[k] - 1) / local[k] * local[k];
+  check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, fixed ? local : nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
 }
 

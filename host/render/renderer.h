@@ -15,10 +15,11 @@
 
 namespace clpt {
 
-// The binary BVH's traversal stack (env CLPT_TRAV_STACK = slot | tnear overrides Auto): node slots
-// (the box is re-tested at a pop) or (child, count, entry t) (kernels/intersect.cl,
-// CLPT_TRAV_STACK_TNEAR). Ignored with the wide BVH.
-enum class TravStack { Auto, Slot, TNear };
+// The binary BVH's traversal (env CLPT_TRAV_STACK = slot | tnear | whilewhile overrides Auto): a
+// stack of node slots (the box is re-tested at a pop), of (child, count, entry t)
+// (CLPT_TRAV_STACK_TNEAR), or Aila & Laine's while-while loop with such a stack
+// (CLPT_TRAV_WHILE_WHILE); kernels/intersect.cl. Ignored with the wide BVH.
+enum class TravStack { Auto, Slot, TNear, WhileWhile };
 
 struct RendererConfig {
   uint32_t width = 512, height = 512;
@@ -31,6 +32,9 @@ struct RendererConfig {
   std::string cache_dir;            // "" = no program cache
   bool kernel_werror = false;
   TravStack trav_stack = TravStack::Auto;
+  // The render kernel's work-group shape (pixels × rows); {0, 0}: env CLPT_PT_WORKGROUP=WxH if set,
+  // else the driver's choice on GPUs and 64×1 on CPUs (renderer.cpp).
+  uint32_t work_group[2] = {0, 0};
 };
 
 struct RendererStats {
@@ -96,17 +100,17 @@ class Renderer {
 
   // The options the render kernel is built with (features, stack size, …). wide: the compressed
   // 8-wide BVH (-DCLPT_BVH_WIDE), bvh_depth then being its depth.
-  // tnear: CLPT_TRAV_STACK_TNEAR (binary BVH only).
+  // stack: the binary traversal's (TNear: CLPT_TRAV_STACK_TNEAR, WhileWhile: CLPT_TRAV_WHILE_WHILE).
   static std::string build_options(uint32_t features, uint32_t bvh_depth, bool werror, bool wide = false,
-                                   bool tnear = false);
-  // The traversal stack this renderer's kernel uses (Auto resolved for its device).
-  bool tnear_stack() const { return tnear_; }
+                                   TravStack stack = TravStack::Slot);
+  // The traversal this renderer's kernel uses (Auto resolved for its device; Slot with the wide BVH).
+  TravStack trav_stack() const { return stack_; }
 
  private:
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
   void build_kernel(uint32_t features);  // (re)builds program_ and kernel_ for these features
-  void resolve_kernel_variant(bool gpu);  // tnear_ from config and env
+  void resolve_kernel_variant(bool gpu);  // stack_ and work_group_ from config and env
 
   RendererConfig config_;
   std::unique_ptr<DeviceQueue> queue_;
@@ -120,7 +124,8 @@ class Renderer {
   uint32_t features_ = 0;                        // the kernel's CLPT_FEATURE_* bits
   uint32_t bvh_depth_ = 0;  // of the BVH the kernel traverses
   bool wide_bvh_ = false;   // traverses PackedScene::wide_nodes (CLPT_BVH_WIDE): use_wide_bvh
-  bool tnear_ = false;       // TravStack::TNear
+  TravStack stack_ = TravStack::Slot;  // resolved: never Auto
+  size_t work_group_[2] = {0, 0};     // {0, 0}: the driver's choice
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;

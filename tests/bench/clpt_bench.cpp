@@ -835,17 +835,23 @@ int main(int argc, char** argv) {
   }
 
   if (named("stack")) {
-    // The binary traversal's stack (host/render/renderer.h: CLPT_TRAV_STACK, read when a renderer
-    // is created): path-tracing samples/s with node slots and with (child, count, entry t), both
-    // renderers alive and taking turns, best of 3 rounds. The binary BVH everywhere.
+    // The binary traversal's stack and the kernel's work-group shape (host/render/renderer.h:
+    // CLPT_TRAV_STACK, CLPT_PT_WORKGROUP, read when a renderer is created): path-tracing samples/s
+    // of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH everywhere.
     const bool gpu = di.type == CLPT_DEVICE_GPU;
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
-    section(gpu ? "Traversal stack in the path tracer: slot vs t-near, 1920x1080, max depth 8, binary BVH"
-                : "Traversal stack in the path tracer: slot vs t-near, 256x256, max depth 8, binary BVH");
+    section(gpu ? "Traversal and work-group shape in the path tracer, 1920x1080, max depth 8, binary BVH"
+                : "Traversal and work-group shape in the path tracer, 256x256, max depth 8, binary BVH");
     const struct {
       const char* name;
       const char* stack;
-    } variants[] = {{"slot stack", "slot"}, {"t-near stack", "tnear"}};
+      const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default
+    } variants[] = {{"slot stack", "slot", ""},
+                    {"t-near stack", "tnear", ""},
+                    {"while-while", "whilewhile", ""},
+                    {"t-near stack, 8x8 groups", "tnear", "8x8"},
+                    {"while-while, 8x8 groups", "whilewhile", "8x8"},
+                    {"while-while, 32x2 groups", "whilewhile", "32x2"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
@@ -858,10 +864,13 @@ int main(int argc, char** argv) {
       clpt_renderer r[kVariants];
       for (int v = 0; v < kVariants; ++v) {
         setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
+        if (*variants[v].work_group) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
+        else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
         if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[v], hdr.c_str());
       }
       unsetenv("CLPT_TRAV_STACK");
+      unsetenv("CLPT_PT_WORKGROUP");
       const std::vector<double> rate = best_rates(r, kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
       for (int v = 0; v < kVariants; ++v) {

@@ -168,10 +168,11 @@ TEST(Renderer, RowBandsGiveTheSameFilm) {
   EXPECT_EQ(fa.counts, fb.counts);
 }
 
-// The t-near stack (binary BVH: kernels/intersect.cl, CLPT_TRAV_STACK_TNEAR) finds the same closest
-// hits but for exact ties in t between triangles (a quad's diagonal), where the other triangle of
-// the same flat, same-material quad may win: the films agree to float rounding in every pixel.
-TEST(Renderer, TNearStackGivesTheSameFilm) {
+// The t-near stack and the while-while traversal (binary BVH: kernels/intersect.cl,
+// CLPT_TRAV_STACK_TNEAR, CLPT_TRAV_WHILE_WHILE) find the same closest hits as the slot stack but for
+// exact ties in t between triangles (a quad's diagonal), where the other triangle of the same flat,
+// same-material quad may win: the films agree to float rounding in every pixel.
+TEST(Renderer, TraversalVariantsGiveTheSameFilm) {
   REQUIRE_SETUP();
   TestSetup& s = setup();
   clpt::PackedScene binary = s.packed;
@@ -182,31 +183,73 @@ TEST(Renderer, TNearStackGivesTheSameFilm) {
   slot.trav_stack = clpt::TravStack::Slot;
   Renderer a(s.device, *s.sources, s.scene, binary, slot);
   a.render(kSpp, kNeverCancel);
-  ASSERT_FALSE(a.tnear_stack());
-  clpt::RendererConfig tnear = config(2);
-  tnear.trav_stack = clpt::TravStack::TNear;
-  Renderer b(s.device, *s.sources, s.scene, binary, tnear);
-  ASSERT_TRUE(b.tnear_stack());
-  EXPECT_NE(b.stats().build_options.find("-DCLPT_TRAV_STACK_TNEAR"), std::string::npos);
+  ASSERT_EQ(a.trav_stack(), clpt::TravStack::Slot);
+  const Film fa = read(a);
+  const struct {
+    clpt::TravStack stack;
+    const char* option;
+  } variants[] = {{clpt::TravStack::TNear, "-DCLPT_TRAV_STACK_TNEAR"},
+                  {clpt::TravStack::WhileWhile, "-DCLPT_TRAV_WHILE_WHILE"}};
+  for (const auto& v : variants) {
+    clpt::RendererConfig cfg = config(2);
+    cfg.trav_stack = v.stack;
+    Renderer b(s.device, *s.sources, s.scene, binary, cfg);
+    ASSERT_EQ(b.trav_stack(), v.stack);
+    EXPECT_NE(b.stats().build_options.find(v.option), std::string::npos);
+    b.render(kSpp, kNeverCancel);
+    const Film fb = read(b);
+    EXPECT_EQ(fa.counts, fb.counts);
+    size_t differ = 0;
+    double worst = 0.0;
+    for (size_t i = 0; i < fa.sums.size(); ++i) {
+      const double d = std::fabs(double(fa.sums[i]) - fb.sums[i]) / (std::fabs(double(fa.sums[i])) + 1e-6);
+      differ += fa.sums[i] != fb.sums[i];
+      worst = std::max(worst, d);
+    }
+    std::printf("  %s: %zu of %zu film values differ, largest relative difference %.2e\n", v.option, differ,
+                fa.sums.size(), worst);
+    EXPECT_LT(worst, 1e-4) << v.option;
+    // With the wide BVH the option is ignored (its traversal has no such stack).
+    clpt::PackedScene wide = s.packed;
+    wide.bvh_layout = clpt::BvhLayout::Wide;
+    if (!wide.wide_nodes.empty()) {
+      Renderer c(s.device, *s.sources, s.scene, wide, cfg);
+      EXPECT_EQ(c.trav_stack(), clpt::TravStack::Slot);
+    }
+  }
+}
+
+// A configured work-group shape pads the launch to whole groups in both directions, in row bands
+// too; the kernel skips the padding, so the film is the same bit for bit as with 64×1.
+TEST(Renderer, WorkGroupShapeGivesTheSameFilm) {
+  REQUIRE_SETUP();
+  TestSetup& s = setup();
+  constexpr uint32_t kSpp = 3;
+  const std::atomic<bool> kNeverCancel{false};
+  clpt::RendererConfig base = config(1);
+  Renderer a(s.device, *s.sources, s.scene, s.packed, base);
+  a.render(kSpp, kNeverCancel);
+  const Film fa = read(a);
+  clpt::RendererConfig tiles = config(1);
+  tiles.work_group[0] = 5;  // neither divides the 32² film
+  tiles.work_group[1] = 3;
+  Renderer b(s.device, *s.sources, s.scene, s.packed, tiles);
   b.render(kSpp, kNeverCancel);
-  const Film fa = read(a), fb = read(b);
+  clpt::RendererConfig banded = tiles;
+  banded.samples_per_launch = 0;
+  banded.target_launch_seconds = 1e-9;  // one row a launch after the second pass
+  Renderer c(s.device, *s.sources, s.scene, s.packed, banded);
+  c.render(kSpp, kNeverCancel);
+  EXPECT_GT(c.stats().launches, uint64_t(kSpp));
+  const Film fb = read(b), fc = read(c);
+  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fb.sums.data(), fa.sums.size() * sizeof(float)));
   EXPECT_EQ(fa.counts, fb.counts);
-  size_t differ = 0;
-  double worst = 0.0;
-  for (size_t i = 0; i < fa.sums.size(); ++i) {
-    const double d = std::fabs(double(fa.sums[i]) - fb.sums[i]) / (std::fabs(double(fa.sums[i])) + 1e-6);
-    differ += fa.sums[i] != fb.sums[i];
-    worst = std::max(worst, d);
-  }
-  std::printf("  %zu of %zu film values differ, largest relative difference %.2e\n", differ, fa.sums.size(), worst);
-  EXPECT_LT(worst, 1e-4);
-  // With the wide BVH the option is ignored (its traversal has no such stack).
-  clpt::PackedScene wide = s.packed;
-  wide.bvh_layout = clpt::BvhLayout::Wide;
-  if (!wide.wide_nodes.empty()) {
-    Renderer c(s.device, *s.sources, s.scene, wide, tnear);
-    EXPECT_FALSE(c.tnear_stack());
-  }
+  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fc.sums.data(), fa.sums.size() * sizeof(float)));
+  EXPECT_EQ(fa.counts, fc.counts);
+  clpt::RendererConfig bad = config(1);
+  bad.work_group[0] = 64;
+  bad.work_group[1] = 32;  // 2048 work-items
+  EXPECT_THROW(Renderer(s.device, *s.sources, s.scene, s.packed, bad), clpt::Error);
 }
 
 TEST(MultiDevice, MergedFilmEqualsOneDeviceFilm) {
