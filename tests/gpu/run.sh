@@ -19,8 +19,8 @@
 # CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
 # work can be split over several 10-minute calls:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
-#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all) and clpt_trace_bench on
-#           each of CLPT_GPU_DEVICES (default "nvidia cpu")
+#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all; CLPT_GPU_BENCH_TIMEOUT, default
+#           240 s) and clpt_trace_bench on each of CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
@@ -89,7 +89,7 @@ fi
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
-  timeout 240 "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
+  timeout "${CLPT_GPU_BENCH_TIMEOUT:-240}" "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} > "$out/logs/bench-$dev.md" 2>&1
   note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
