@@ -837,32 +837,40 @@ int main(int argc, char** argv) {
   if (named("stack")) {
     // The binary traversal's stack and the kernel's work-group shape (host/render/renderer.h:
     // CLPT_TRAV_STACK, CLPT_PT_WORKGROUP, read when a renderer is created): path-tracing samples/s
-    // of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH everywhere.
+    // of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH but for the
+    // last row (the wide BVH, the CPU default).
     const bool gpu = di.type == CLPT_DEVICE_GPU;
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
-    section(gpu ? "Traversal and work-group shape in the path tracer, 1920x1080, max depth 8, binary BVH"
-                : "Traversal and work-group shape in the path tracer, 256x256, max depth 8, binary BVH");
+    section(gpu ? "Traversal and work-group shape in the path tracer, 1920x1080, max depth 8"
+                : "Traversal and work-group shape in the path tracer, 256x256, max depth 8");
     const struct {
       const char* name;
       const char* stack;
       const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default
-    } variants[] = {{"slot stack", "slot", ""},
-                    {"t-near stack", "tnear", ""},
-                    {"while-while", "whilewhile", ""},
-                    {"t-near stack, 8x8 groups", "tnear", "8x8"},
-                    {"while-while, 8x8 groups", "whilewhile", "8x8"},
-                    {"while-while, 32x2 groups", "whilewhile", "32x2"}};
+      const char* bvh;         // CLPT_BVH
+    } variants[] = {{"slot stack", "slot", "", "binary"},
+                    {"t-near stack", "tnear", "", "binary"},
+                    {"while-while", "whilewhile", "", "binary"},
+                    {"t-near stack, 8x8 groups", "tnear", "8x8", "binary"},
+                    {"while-while, 8x8 groups", "whilewhile", "8x8", "binary"},
+                    {"while-while, 32x2 groups", "whilewhile", "32x2", "binary"},
+                    {"wide BVH", "slot", "", "wide"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
     if (exists(grid)) scenes.push_back(grid);
-    setenv("CLPT_BVH", "binary", 1);
     for (const std::string& path : scenes) {
-      clpt_scene s = load(ctx, path);
+      // The layout is chosen when the scene is packed (CLPT_BVH, host/scene/pack.cpp): one scene each.
+      setenv("CLPT_BVH", "binary", 1);
+      clpt_scene s_binary = load(ctx, path);
+      setenv("CLPT_BVH", "wide", 1);
+      clpt_scene s_wide = load(ctx, path);
+      unsetenv("CLPT_BVH");
       clpt_renderer r[kVariants];
       for (int v = 0; v < kVariants; ++v) {
+        const clpt_scene s = std::strcmp(variants[v].bvh, "wide") == 0 ? s_wide : s_binary;
         setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         if (*variants[v].work_group) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
@@ -877,10 +885,10 @@ int main(int argc, char** argv) {
         std::printf("| %s | %s | %.3f | %.2f |\n", name.c_str(), variants[v].name, rate[v] / 1e6, rate[v] / rate[0]);
         clpt_renderer_release(r[v]);
       }
-      clpt_scene_release(s);
+      clpt_scene_release(s_binary);
+      clpt_scene_release(s_wide);
       std::fflush(stdout);
     }
-    unsetenv("CLPT_BVH");
   }
 
   if (want("env")) env_section(ctx, dev, o.shared);

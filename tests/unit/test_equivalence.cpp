@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "gltf_builder.h"
 #include "test_util.h"
@@ -160,6 +161,70 @@ TEST(Equivalence, WideBvhAgreesWithBinary) {
   EXPECT_GT(r.tested, 250u);
   clpt_scene_release(binary);
   clpt_scene_release(wide);
+}
+
+// Issue #9: parts of one image rendered on different devices merge into that image. Batch k's
+// sample indices [16k, 16k + 16) are split: device A renders the first 8, device B the last 8, and
+// their raw sums and counts are added on the host (what `clpt merge` does with partial files). The
+// merged batch means must agree with device A rendering other samples alone (Welch test per pixel,
+// as above); on the GPU machine A is NVIDIA and B PoCL, so this is the cross-type merge.
+// Independent sampling: consecutive batches of one low-discrepancy sequence are not independent.
+TEST(Equivalence, PartsFromBothDevicesMergeIntoTheImage) {
+  REQUIRE_DEVICES();
+  clpt_scene s = load_json(sun_scene_json(1.0f));
+  const uint32_t w = 24, h = 24, half = 8;
+  const int batches = 48;
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = w;
+  rs.height = h;
+  rs.seed = 7;
+  rs.flags |= CLPT_RENDER_INDEPENDENT_SAMPLER;
+  clpt_renderer ra = nullptr, rb = nullptr;
+  ASSERT_EQ(clpt_renderer_create(devices().ctx, s, devices().a, &rs, &ra), CLPT_OK)
+      << clpt_context_last_error(devices().ctx);
+  ASSERT_EQ(clpt_renderer_create(devices().ctx, s, devices().b, &rs, &rb), CLPT_OK)
+      << clpt_context_last_error(devices().ctx);
+  const size_t n = size_t(w) * h;
+  std::vector<float> sa(4 * n), sb(4 * n);
+  std::vector<uint32_t> ca(n), cb(n);
+  std::vector<std::vector<float>> merged, alone;
+  bool counts_ok = true;
+  for (int k = 0; k < batches; ++k) {
+    const uint32_t first = 16u * uint32_t(k);
+    ASSERT_EQ(clpt_renderer_reset(ra), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_set_next_sample(ra, first), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_render(ra, half), CLPT_OK) << clpt_renderer_last_error(ra);
+    ASSERT_EQ(clpt_renderer_read_sums(ra, sa.data(), ca.data(), n), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_reset(rb), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_set_next_sample(rb, first + half), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_render(rb, half), CLPT_OK) << clpt_renderer_last_error(rb);
+    ASSERT_EQ(clpt_renderer_read_sums(rb, sb.data(), cb.data(), n), CLPT_OK);
+    std::vector<float> mean(4 * n);
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t c = ca[i] + cb[i];
+      counts_ok = counts_ok && c == 2 * half;
+      for (int j = 0; j < 4; ++j) mean[4 * i + j] = (sa[4 * i + j] + sb[4 * i + j]) / float(c);
+    }
+    merged.push_back(std::move(mean));
+    // Device A alone, 16 other samples (indices from 100000 on).
+    ASSERT_EQ(clpt_renderer_reset(ra), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_set_next_sample(ra, 100000u + first), CLPT_OK);
+    ASSERT_EQ(clpt_renderer_render(ra, 2 * half), CLPT_OK) << clpt_renderer_last_error(ra);
+    std::vector<float> img(4 * n);
+    ASSERT_EQ(clpt_renderer_read_linear(ra, img.data(), img.size()), CLPT_OK);
+    alone.push_back(std::move(img));
+  }
+  EXPECT_TRUE(counts_ok) << "every merged pixel has both parts' samples";
+  const clpt_test::ZTestResult r =
+      clpt_test::z_test(clpt_test::batch_statistics(merged), clpt_test::batch_statistics(alone));
+  std::printf("merged A+B vs A alone: pixels %zu, tested %zu, failed %zu, pass %.4f, min p %.3g\n", n, r.tested,
+              r.failed, r.pass_fraction, r.min_p);
+  EXPECT_GE(r.pass_fraction, 0.9975);
+  EXPECT_GT(r.tested, 250u);
+  clpt_renderer_release(ra);
+  clpt_renderer_release(rb);
+  clpt_scene_release(s);
 }
 
 // Negative control: the test must see a 10 % brighter light. Otherwise a pass above means nothing.
