@@ -838,7 +838,7 @@ int main(int argc, char** argv) {
     // The binary traversal's stack and the kernel's work-group shape (host/render/renderer.h:
     // CLPT_TRAV_STACK, CLPT_PT_WORKGROUP, read when a renderer is created): path-tracing samples/s
     // of each, all renderers alive and taking turns, best of 3 rounds. The binary BVH but for the
-    // last row (the wide BVH, the CPU default).
+    // last rows (the wide BVH, the CPU default).
     const bool gpu = di.type == CLPT_DEVICE_GPU;
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
     section(gpu ? "Traversal and work-group shape in the path tracer, 1920x1080, max depth 8"
@@ -854,7 +854,9 @@ int main(int argc, char** argv) {
                     {"t-near stack, 8x8 groups", "tnear", "8x8", "binary"},
                     {"while-while, 8x8 groups", "whilewhile", "8x8", "binary"},
                     {"while-while, 32x2 groups", "whilewhile", "32x2", "binary"},
-                    {"wide BVH", "slot", "", "wide"}};
+                    {"wide BVH", "slot", "", "wide"},
+                    {"wide BVH, 8x8 groups", "slot", "8x8", "wide"},
+                    {"wide BVH, 16x4 groups", "slot", "16x4", "wide"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
