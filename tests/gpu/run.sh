@@ -111,7 +111,7 @@ done
 fi
 # The path tracer's traversal stack (issue #3), NVIDIA only.
 if want stack; then
-  timeout 240 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
+  timeout 300 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
     > "$out/logs/bench-stack.md" 2>&1
   note ""; note "### clpt_bench --device nvidia --only stack (exit $?)"; cat "$out/logs/bench-stack.md" >> "$summary"
 fi
