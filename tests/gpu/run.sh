@@ -25,7 +25,8 @@
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
-#   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal stack (slot vs t-near), 1080p
+#   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide)
+#           and work-group shapes, 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
 #   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
