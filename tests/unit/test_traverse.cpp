@@ -240,6 +240,19 @@ TEST(DeviceTraversal, WideBvhCornellBoxMatchesBruteForce) { check_scene(clpt::lo
 
 // The ray-space decode of the wide BVH's child boxes (opt-in, -DCLPT_BVH_WIDE_RAYSPACE, with its
 // error bound): the same closest hits as brute force, axis-aligned and hostile rays included.
+// The binary traversal's other stacks (the renderer's CLPT_TRAV_STACK = tnear | whilewhile): the
+// same closest hits as brute force (t bit for bit; exact ties aside), axis-aligned rays included.
+// Their work differs from the host twin's by design (a t-near pop skips a re-test), so no work check.
+TEST(DeviceTraversal, TNearStackMatchesBruteForce) {
+  check_scene(generated_scene(), true, false, " -DCLPT_TRAV_STACK_TNEAR");
+  check_scene(clpt::load_default_scene(), true, false, " -DCLPT_TRAV_STACK_TNEAR");
+}
+
+TEST(DeviceTraversal, WhileWhileMatchesBruteForce) {
+  check_scene(generated_scene(), true, false, " -DCLPT_TRAV_WHILE_WHILE");
+  check_scene(clpt::load_default_scene(), true, false, " -DCLPT_TRAV_WHILE_WHILE");
+}
+
 TEST(DeviceTraversal, WideBvhRaySpaceDecodeMatchesBruteForce) {
   check_scene(generated_scene(), true, true, " -DCLPT_BVH_WIDE_RAYSPACE");
   check_scene(clpt::load_default_scene(), true, true, " -DCLPT_BVH_WIDE_RAYSPACE");
