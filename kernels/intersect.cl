@@ -54,6 +54,8 @@
  *   CLPT_TRAV_ORDER_DIR    near child by the ray direction (the child whose box centre lies further
  *                          back along d first) instead of by entry distance.
  *   CLPT_TRAV_WHILE_WHILE  Aila & Laine's while-while loop (below), with its own t-near stack.
+ *   CLPT_BVH_WIDE_BITLOOP  (wide BVH) clpt_wide_cull walks the passing children's bit mask instead of
+ *                          an 8-entry private array; the same decisions.
  *   CLPT_TRI_SELECT        the triangle test permutes the vertices to (kx, ky, kz) by selects instead
  *                          of shuffle with a runtime mask: the same values, so the same hits. */
 /* The BVH layout: binary (BvhNode, the default) or the compressed 8-wide one (WideBvhNode,
@@ -576,6 +578,19 @@ void clpt_wide_cull(const RayPre* r, float tbest, float8 nx, float8 ny, float8 n
   tf = select(tf, (float8)(tb), isless((float8)(tb), tf));
   const int8 in = isless(tn, (float8)(INFINITY)) & islessequal(tn, tf) &
                   convert_int8(as_uchar8((uint2)(meta_lo, meta_hi)) != (uchar8)(0));
+#ifdef CLPT_BVH_WIDE_BITLOOP
+  /* Opt-in A/B variant: the passing children as a bit mask, visited by a loop over its set bits
+   * (no private array, no branch per empty child). The same bits result. */
+  const int8 b = in & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+  uint m = (uint)(b.s0 | b.s1 | b.s2 | b.s3 | b.s4 | b.s5 | b.s6 | b.s7);
+  while (m != 0u) {
+    const uint i = 31u - clz(m & (0u - m));
+    m &= m - 1u;
+    const uint meta = clpt_byte(meta_lo, meta_hi, i);
+    if ((meta & 0x1fu) >= 24u) *hits |= 1u << (i ^ oct);
+    else *tri_hits |= (meta >> 5) << (meta & 0x1fu);
+  }
+#else
   int lane[8];
   vstore8(in, 0, lane);
 #pragma unroll
@@ -585,6 +600,7 @@ void clpt_wide_cull(const RayPre* r, float tbest, float8 nx, float8 ny, float8 n
     if ((meta & 0x1fu) >= 24u) *hits |= 1u << (i ^ oct);
     else *tri_hits |= (meta >> 5) << (meta & 0x1fu);
   }
+#endif
 }
 
 bool clpt_traverse_from(__global const ClptNode* nodes, __global const TriangleGeom* tris, const Ray* ray,

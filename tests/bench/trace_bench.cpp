@@ -68,6 +68,8 @@ std::vector<Variant> all_variants() {
       {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},
       {"wide_rayspace_trisel", " -DCLPT_BVH_WIDE_RAYSPACE -DCLPT_TRI_SELECT", 0, 0, true},
       {"wide_rayspace_persistent", " -DCLPT_BVH_WIDE_RAYSPACE -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
+      {"wide_bitloop", " -DCLPT_BVH_WIDE_BITLOOP", 0, 0, true},
+      {"wide_rayspace_bitloop", " -DCLPT_BVH_WIDE_RAYSPACE -DCLPT_BVH_WIDE_BITLOOP", 0, 0, true},
       {"wide_wg64", "", 64, 0, true},
       {"wide_persistent", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WG=64", 64, 16, true},
   };

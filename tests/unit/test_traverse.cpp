@@ -258,6 +258,10 @@ TEST(DeviceTraversal, WideBvhRaySpaceDecodeMatchesBruteForce) {
   check_scene(clpt::load_default_scene(), true, true, " -DCLPT_BVH_WIDE_RAYSPACE");
 }
 
+TEST(DeviceTraversal, WideBvhBitLoopMatchesBruteForce) {
+  check_scene(generated_scene(), true, true, " -DCLPT_BVH_WIDE_BITLOOP");
+}
+
 TEST(DeviceTraversal, WideBvhDamagedHelmetMatchesBruteForce) {
   std::string path = clpt_test::shared_dir() + "/scenes/DamagedHelmet/DamagedHelmet.gltf";
   if (!clpt_test::file_exists(path)) GTEST_SKIP() << path << " not found (the shared scenes are absent)";
