@@ -3,7 +3,8 @@
 // the time is the device's (OpenCL profiling events), so it excludes transfers.
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
-//                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N] SCENE...
+//                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
+//                    [--leaf N] SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -12,7 +13,8 @@
 // another triangle when the visit order changes; they are counted too). `--define X=Y` (repeatable,
 // with `--wg N` for the work-group size) adds a variant named `custom` with those options.
 // `wide*` variants traverse the compressed 8-wide BVH (host/bvh/wide_bvh.h) over the same triangles.
-// `--quick`: 1 launch per set instead of 5, at 960x540.
+// `--quick`: 1 launch per set instead of 5, at 960x540. `--leaf N`: the binary BVH's leaves are split
+// down to N triangles (BvhBuildSettings::max_leaf_size, default 4; the wide BVH is collapsed from it).
 //
 // Ray sets: primary (the scene camera, one ray per pixel centre), shadow (any-hit, from the primary
 // hit points towards the sun direction or (0.4, 1, 0.6)), incoherent (closest-hit, cosine-
@@ -163,7 +165,7 @@ int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] SCENE...\nvariants:");
+               "                        [--wg N] [--leaf N] SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
   return 2;
@@ -179,6 +181,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenes, names;
   Variant custom{"custom", "", 0, 0};
   bool have_custom = false;
+  clpt::BvhBuildSettings bvh_settings;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];
@@ -186,6 +189,11 @@ int main(int argc, char** argv) {
     else if (a == "--height" && i + 1 < argc) height = uint32_t(std::atoi(argv[++i])), size_given = true;
     else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
     else if (a == "--quick") quick = true;
+    else if (a == "--leaf" && i + 1 < argc) {
+      const int n = std::atoi(argv[++i]);
+      if (n < 1 || n > 16) return usage();
+      bvh_settings.max_leaf_size = uint32_t(n);
+    }
     else if (a == "--variant" && i + 1 < argc) names.push_back(argv[++i]);
     else if (a == "--variants" && i + 1 < argc) {
       std::string list = argv[++i];
@@ -232,6 +240,7 @@ int main(int argc, char** argv) {
     clpt::DeviceQueue q(dev);
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
+    std::printf("binary BVH leaves split down to %u triangles (--leaf)\n\n", bvh_settings.max_leaf_size);
     if (variants.size() > 1) {
       std::printf("variants:");
       for (const Variant& v : variants)
@@ -252,7 +261,7 @@ int main(int argc, char** argv) {
       // Both BVHs over one (re-ordered) triangle array, so every variant traces the same triangles.
       clpt::PackOptions po = clpt::default_pack_options();
       po.wide_bvh = true;
-      clpt::PackedScene packed = clpt::pack_scene(scene, {}, po);
+      clpt::PackedScene packed = clpt::pack_scene(scene, bvh_settings, po);
       std::string src = sources.preprocess("tests/traverse_variants.cl");
       const std::string base_options = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);
       clpt::DeviceBuffer nodes(q.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,

@@ -25,6 +25,7 @@
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
+#   leaf    clpt_trace_bench --leaf 1|2|4|8 on NVIDIA: the BVH's leaf size, four variants
 #   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide)
 #           and work-group shapes, 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
@@ -139,6 +140,16 @@ if want variants; then
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
     "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
   note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $?)"; cat "$out/logs/variants.md" >> "$summary"
+fi
+# BVH leaf size (issue #3): the binary build's leaves split down to 1, 2, 4 (default), 8 triangles.
+if want leaf; then
+  note ""; note "### clpt_trace_bench --device nvidia --leaf N (BVH leaf size)"
+  for n in 1 2 4 8; do
+    timeout 120 "$build/tests/bench/clpt_trace_bench" --device nvidia --leaf $n --reps 3 \
+      --variants base,persistent_tnear,whilewhile,wide "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+      "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/leaf-$n.md" 2>&1
+    note ""; note "--leaf $n (exit $?):"; grep -E '^\| (Damaged|base|persistent|whilewhile|wide)' "$out/logs/leaf-$n.md" >> "$summary"
+  done
 fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
 # time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
