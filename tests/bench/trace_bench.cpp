@@ -4,7 +4,7 @@
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
 //                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
-//                    [--leaf N] SCENE...
+//                    [--leaf N] [--work] SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -15,6 +15,9 @@
 // `wide*` variants traverse the compressed 8-wide BVH (host/bvh/wide_bvh.h) over the same triangles.
 // `--quick`: 1 launch per set instead of 5, at 960x540. `--leaf N`: the binary BVH's leaves are split
 // down to N triangles (BvhBuildSettings::max_leaf_size, default 4; the wide BVH is collapsed from it).
+// `--work`: also the host twins' traversal work per ray (nodes visited, triangles tested; every 16th
+// ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
+// it is that device's cost per node and triangle.
 //
 // Ray sets: primary (the scene camera, one ray per pixel centre), shadow (any-hit, from the primary
 // hit points towards the sun direction or (0.4, 1, 0.6)), incoherent (closest-hit, cosine-
@@ -29,6 +32,8 @@
 #include <string>
 #include <vector>
 
+#include "bvh/bvh.h"
+#include "bvh/wide_bvh.h"
 #include "device/device.h"
 #include "render/renderer.h"
 #include "scene/pack.h"
@@ -161,11 +166,58 @@ size_t any_mismatches(const std::vector<uint32_t>& a, const std::vector<uint32_t
   return m;
 }
 
+clpt::HostRay host_ray(const RayRecord& r) {
+  clpt::HostRay h;
+  h.origin = glm::vec3(r.origin.x, r.origin.y, r.origin.z);
+  h.direction = glm::vec3(r.direction.x, r.direction.y, r.direction.z);
+  h.tmin = r.origin.w;
+  h.tmax = r.direction.w;
+  return h;
+}
+
+// The host twins' work per ray (TraversalStats: nodes visited, triangles tested) over every 16th
+// ray of each set, binary and wide: rows of the --work table.
+std::string work_row(const std::string& name, const clpt::PackedScene& packed, const std::vector<RayRecord>& primary,
+                     const std::vector<RayRecord>& shadow, const std::vector<RayRecord>& bounce) {
+  clpt::Bvh bvh;
+  bvh.nodes = packed.nodes;
+  bvh.depth = packed.bvh_depth;
+  clpt::WideBvh wide;
+  wide.nodes = packed.wide_nodes;
+  wide.depth = packed.wide_depth;
+  std::string out;
+  const struct {
+    const char* set;
+    const std::vector<RayRecord>* rays;
+    bool any;
+  } sets[] = {{"primary", &primary, false}, {"shadow (any hit)", &shadow, true}, {"incoherent", &bounce, false}};
+  for (const auto& st : sets) {
+    clpt::TraversalStats b, w;
+    size_t n = 0;
+    for (size_t i = 0; i < st.rays->size(); i += 16, ++n) {
+      const clpt::HostRay r = host_ray((*st.rays)[i]);
+      if (st.any) {
+        clpt::intersect_any(bvh, packed.triangles, r, &b);
+        clpt::intersect_any_wide(wide, packed.triangles, r, &w);
+      } else {
+        clpt::intersect_closest(bvh, packed.triangles, r, &b);
+        clpt::intersect_closest_wide(wide, packed.triangles, r, &w);
+      }
+    }
+    const double k = n ? 1.0 / double(n) : 0.0;
+    char row[256];
+    std::snprintf(row, sizeof row, "| %s | %s | %.1f / %.1f | %.1f / %.1f |\n", name.c_str(), st.set,
+                  double(b.nodes) * k, double(b.triangles) * k, double(w.nodes) * k, double(w.triangles) * k);
+    out += row;
+  }
+  return out;
+}
+
 int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] [--leaf N] SCENE...\nvariants:");
+               "                        [--wg N] [--leaf N] [--work] SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
   return 2;
@@ -182,6 +234,7 @@ int main(int argc, char** argv) {
   Variant custom{"custom", "", 0, 0};
   bool have_custom = false;
   clpt::BvhBuildSettings bvh_settings;
+  bool work = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];
@@ -189,6 +242,7 @@ int main(int argc, char** argv) {
     else if (a == "--height" && i + 1 < argc) height = uint32_t(std::atoi(argv[++i])), size_given = true;
     else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
     else if (a == "--quick") quick = true;
+    else if (a == "--work") work = true;
     else if (a == "--leaf" && i + 1 < argc) {
       const int n = std::atoi(argv[++i]);
       if (n < 1 || n > 16) return usage();
@@ -256,6 +310,7 @@ int main(int argc, char** argv) {
     // incoherent Mrays/s of each variant summed over the scenes, for the summary.
     std::vector<double> sum_primary(variants.size()), sum_shadow(variants.size()), sum_bounce(variants.size());
     size_t total_mismatches = 0;
+    std::vector<std::string> work_rows;
     for (const std::string& path : scenes) {
       clpt::Scene scene = clpt::load_gltf_file(path);
       // Both BVHs over one (re-ordered) triangle array, so every variant traces the same triangles.
@@ -342,6 +397,12 @@ int main(int argc, char** argv) {
                     v.wide ? packed.wide_depth : packed.bvh_depth, v.name.c_str(), ps, ss, bs, 100.0 * hits / primary.size(), check.c_str());
         std::fflush(stdout);
       }
+      if (work) work_rows.push_back(work_row(name, packed, primary, shadow, bounce));
+    }
+    if (!work_rows.empty()) {
+      std::printf("\n| scene | ray set | binary: nodes / triangles per ray | wide: nodes / triangles per ray |\n"
+                  "|---|---|---:|---:|\n");
+      for (const std::string& r : work_rows) std::printf("%s", r.c_str());
     }
     if (variants.size() > 1) {
       std::printf("\n| variant | primary / base | shadow / base | incoherent / base |\n|---|---:|---:|---:|\n");
