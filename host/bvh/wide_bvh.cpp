@@ -97,7 +97,9 @@ bool wide_child_box(const WideBvhNode& n, uint32_t slot, Aabb* box) {
   return true;
 }
 
-WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds) {
+WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint32_t max_children) {
+  if (max_children < 2 || max_children > kWidth)
+    throw std::invalid_argument("build_wide_bvh: max_children " + std::to_string(max_children) + " is outside 2…8");
   WideBvh out;
   const std::vector<BvhNode>& bn = bvh->nodes;
   // Box of triangles [first, first + count) of the binary leaf order.
@@ -169,8 +171,10 @@ WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds) {
       for (const Candidate& c : cand) s += slots_of(c);
       return s;
     };
-    // Leaves that do not fit become nodes of their own, largest first.
-    while (used() > kWidth) {
+    // Leaves that do not fit become nodes of their own, largest first. (A wrapped leaf's own node
+    // may use up to 8 slots whatever max_children is.)
+    const uint32_t limit = job.source.kind == Candidate::kWrappedLeaf ? kWidth : max_children;
+    while (used() > limit) {
       auto it = std::max_element(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
         return (a.kind == Candidate::kLeaf ? a.count : 0u) < (b.kind == Candidate::kLeaf ? b.count : 0u);
       });
@@ -186,7 +190,7 @@ WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds) {
         uint32_t after = now - 1;
         for (const BvhChild& c : bn[cand[i].node].child)
           if (c.index != CLPT_INVALID_INDEX) after += slots_of(candidate(c));
-        if (after > kWidth) continue;
+        if (after > limit) continue;
         const float a = half_area(cand[i].box);
         if (a > best_area) best_area = a, best = int(i);
       }

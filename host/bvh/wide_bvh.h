@@ -27,7 +27,10 @@ struct WideBvh {
 // triangle arrays (binary leaves stay contiguous: each lies in one wide node). Binary leaves may
 // hold at most 24 triangles (BvhBuildSettings::max_leaf_size_hard ≤ 24); more throws
 // std::invalid_argument.
-WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds);
+// max_children (2…8) caps a node's occupied slots, for A/B runs of narrower nodes in the same
+// encoding (a traversal that skips empty slots then tests fewer boxes per visit); a binary leaf that
+// needs more slots than that still gets a node of its own, with up to 8.
+WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint32_t max_children = 8);
 
 // Child `slot`'s box decoded exactly as the kernel decodes it (p + q·2^e in float), false for an
 // empty slot. Exposed for tests (the decoded box must contain the subtree).

@@ -357,7 +357,7 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
   Bvh bvh = build_bvh(bounds, bvh_settings);
   if (options.wide_bvh) {
     // Re-orders the triangles (and bvh's leaves with them) so both BVHs index one set of arrays.
-    WideBvh wide = build_wide_bvh(&bvh, bounds);
+    WideBvh wide = build_wide_bvh(&bvh, bounds, options.wide_children);
     out.wide_nodes = std::move(wide.nodes);
     out.wide_depth = wide.depth;
   }

@@ -61,6 +61,7 @@ struct PackOptions {
   // for scenes loaded through the C API: binary builds no wide BVH.
   bool wide_bvh = true;
   BvhLayout bvh_layout = BvhLayout::Auto;
+  uint32_t wide_children = 8;  // build_wide_bvh's max_children (A/B runs; renderers use 8)
 };
 
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).

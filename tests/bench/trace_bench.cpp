@@ -4,7 +4,7 @@
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
 //                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
-//                    [--leaf N] [--work] SCENE...
+//                    [--leaf N] [--wide-children N] [--work] SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -15,6 +15,8 @@
 // `wide*` variants traverse the compressed 8-wide BVH (host/bvh/wide_bvh.h) over the same triangles.
 // `--quick`: 1 launch per set instead of 5, at 960x540. `--leaf N`: the binary BVH's leaves are split
 // down to N triangles (BvhBuildSettings::max_leaf_size, default 4; the wide BVH is collapsed from it).
+// `--wide-children N` (2–8): the wide BVH's nodes hold at most N children (build_wide_bvh's
+// max_children; `wide_scalar` skips the empty slots, so it then tests at most N boxes a visit).
 // `--work`: also the host twins' traversal work per ray (nodes visited, triangles tested; every 16th
 // ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
 // it is that device's cost per node and triangle.
@@ -185,6 +187,12 @@ std::string work_row(const std::string& name, const clpt::PackedScene& packed, c
   clpt::WideBvh wide;
   wide.nodes = packed.wide_nodes;
   wide.depth = packed.wide_depth;
+  // Occupied child slots per wide node (all nodes alike, not weighted by visits).
+  double slots = 0.0;
+  for (size_t i = 1; i < wide.nodes.size(); ++i)
+    for (uint32_t k = 0; k < 8; ++k)
+      slots += ((k < 4 ? wide.nodes[i].meta_lo : wide.nodes[i].meta_hi) >> (8 * (k & 3)) & 0xffu) != 0;
+  slots /= double(std::max<size_t>(1, wide.nodes.size() - 1));
   std::string out;
   const struct {
     const char* set;
@@ -206,8 +214,8 @@ std::string work_row(const std::string& name, const clpt::PackedScene& packed, c
     }
     const double k = n ? 1.0 / double(n) : 0.0;
     char row[256];
-    std::snprintf(row, sizeof row, "| %s | %s | %.1f / %.1f | %.1f / %.1f |\n", name.c_str(), st.set,
-                  double(b.nodes) * k, double(b.triangles) * k, double(w.nodes) * k, double(w.triangles) * k);
+    std::snprintf(row, sizeof row, "| %s | %s | %.1f / %.1f | %.1f / %.1f | %.2f |\n", name.c_str(), st.set,
+                  double(b.nodes) * k, double(b.triangles) * k, double(w.nodes) * k, double(w.triangles) * k, slots);
     out += row;
   }
   return out;
@@ -217,7 +225,7 @@ int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] [--leaf N] [--work] SCENE...\nvariants:");
+               "                        [--wg N] [--leaf N] [--wide-children N] [--work] SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
   return 2;
@@ -235,6 +243,7 @@ int main(int argc, char** argv) {
   bool have_custom = false;
   clpt::BvhBuildSettings bvh_settings;
   bool work = false;
+  uint32_t wide_children = 8;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];
@@ -243,6 +252,11 @@ int main(int argc, char** argv) {
     else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
     else if (a == "--quick") quick = true;
     else if (a == "--work") work = true;
+    else if (a == "--wide-children" && i + 1 < argc) {
+      const int n = std::atoi(argv[++i]);
+      if (n < 2 || n > 8) return usage();
+      wide_children = uint32_t(n);
+    }
     else if (a == "--leaf" && i + 1 < argc) {
       const int n = std::atoi(argv[++i]);
       if (n < 1 || n > 16) return usage();
@@ -294,7 +308,9 @@ int main(int argc, char** argv) {
     clpt::DeviceQueue q(dev);
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
-    std::printf("binary BVH leaves split down to %u triangles (--leaf)\n\n", bvh_settings.max_leaf_size);
+    std::printf("binary BVH leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
+                "(--wide-children)\n\n",
+                bvh_settings.max_leaf_size, wide_children);
     if (variants.size() > 1) {
       std::printf("variants:");
       for (const Variant& v : variants)
@@ -316,6 +332,7 @@ int main(int argc, char** argv) {
       // Both BVHs over one (re-ordered) triangle array, so every variant traces the same triangles.
       clpt::PackOptions po = clpt::default_pack_options();
       po.wide_bvh = true;
+      po.wide_children = wide_children;
       clpt::PackedScene packed = clpt::pack_scene(scene, bvh_settings, po);
       std::string src = sources.preprocess("tests/traverse_variants.cl");
       const std::string base_options = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);
@@ -400,8 +417,8 @@ int main(int argc, char** argv) {
       if (work) work_rows.push_back(work_row(name, packed, primary, shadow, bounce));
     }
     if (!work_rows.empty()) {
-      std::printf("\n| scene | ray set | binary: nodes / triangles per ray | wide: nodes / triangles per ray |\n"
-                  "|---|---|---:|---:|\n");
+      std::printf("\n| scene | ray set | binary: nodes / triangles per ray | wide: nodes / triangles per ray | wide: "
+                  "occupied slots per node |\n|---|---|---:|---:|---:|\n");
       for (const std::string& r : work_rows) std::printf("%s", r.c_str());
     }
     if (variants.size() > 1) {

@@ -78,11 +78,11 @@ struct Built {
   Tris tris;  // in the (shared) leaf order
 };
 
-Built build(const Tris& original, const clpt::BvhBuildSettings& settings = {}) {
+Built build(const Tris& original, const clpt::BvhBuildSettings& settings = {}, uint32_t max_children = 8) {
   Built b;
   const std::vector<Aabb> bounds = bounds_of(original);
   b.bvh = clpt::build_bvh(bounds, settings);
-  b.wide = clpt::build_wide_bvh(&b.bvh, bounds);
+  b.wide = clpt::build_wide_bvh(&b.bvh, bounds, max_children);
   for (uint32_t i : b.wide.triangle_order) b.tris.push_back(original[i]);
   return b;
 }
@@ -152,7 +152,9 @@ uint32_t check_subtree(const Built& b, uint32_t node, uint32_t level, std::vecto
   return total;
 }
 
-void check_invariants(const Built& b) {
+// deepening_allowed: nodes capped below 8 children (max_children) may wrap leaves that an 8-wide
+// node would hold, one level deeper.
+void check_invariants(const Built& b, bool deepening_allowed = false) {
   ASSERT_GE(b.wide.nodes.size(), 2u);
   // A permutation of the original triangles.
   std::vector<uint32_t> order = b.wide.triangle_order;
@@ -165,7 +167,9 @@ void check_invariants(const Built& b) {
   EXPECT_EQ(total, b.tris.size());
   for (size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], 1) << "triangle " << i;
   EXPECT_EQ(max_level, b.wide.depth);
-  EXPECT_LE(b.wide.depth, std::max(b.bvh.depth, 1u)) << "collapsing never deepens the tree";
+  if (!deepening_allowed) {
+    EXPECT_LE(b.wide.depth, std::max(b.bvh.depth, 1u)) << "collapsing never deepens the tree";
+  }
 }
 
 std::vector<HostRay> rays_for(const Tris& t, size_t n, uint32_t seed) {
@@ -257,6 +261,36 @@ TEST(WideBvh, InvariantsAndTraversalOnSpheresAndSoup) {
   Built s = build(soup(5000, 7));
   check_invariants(s);
   check_traversal(s, 20000, 2);
+}
+
+// Narrower nodes in the same encoding (max_children, for A/B runs): every node but a wrapped leaf's
+// holds at most that many occupied slots, the invariants hold and the traversal is still exact.
+TEST(WideBvh, MaxChildrenCapsTheOccupiedSlots) {
+  Tris spheres = uv_sphere(glm::vec3(0.0f), 1.0f, 24, 48);
+  for (const TriangleGeom& t : soup(3000, 5)) spheres.push_back(t);
+  for (uint32_t k : {2u, 4u, 6u}) {
+    Built b = build(spheres, {}, k);
+    check_invariants(b, true);
+    check_traversal(b, 5000, 3);
+    size_t over = 0, inner_nodes = 0;
+    for (size_t i = 1; i < b.wide.nodes.size(); ++i) {
+      const WideBvhNode& n = b.wide.nodes[i];
+      uint32_t occupied = 0, inner = 0;
+      for (uint32_t s = 0; s < 8; ++s) occupied += meta_of(n, s) != 0;
+      inner = uint32_t(__builtin_popcount(n.exps_imask >> 24));
+      inner_nodes += inner > 0;
+      // A node with an inner child came from a binary inner node: capped. Leaf-only nodes may be
+      // wrapped leaves (up to 8 slots).
+      over += inner > 0 && occupied > k;
+    }
+    EXPECT_EQ(over, 0u) << "nodes with an inner child and more than " << k << " occupied slots";
+    EXPECT_GT(inner_nodes, 0u);
+  }
+  Tris one = soup(10, 1);
+  const std::vector<Aabb> bounds = bounds_of(one);
+  Bvh bvh = clpt::build_bvh(bounds);
+  EXPECT_THROW(clpt::build_wide_bvh(&bvh, bounds, 1), std::invalid_argument);
+  EXPECT_THROW(clpt::build_wide_bvh(&bvh, bounds, 9), std::invalid_argument);
 }
 
 TEST(WideBvh, LargeLeavesAreSplitOrWrapped) {
