@@ -26,6 +26,7 @@
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
 #   leaf    clpt_trace_bench --leaf 1|2|4|8 on NVIDIA: the BVH's leaf size, four variants
+#   widek   clpt_trace_bench --wide-children 8|4 --work on NVIDIA: the wide BVH's node width
 #   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide)
 #           and work-group shapes, 1080p
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
@@ -149,6 +150,17 @@ if want leaf; then
       --variants base,persistent_tnear,whilewhile,wide "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/leaf-$n.md" 2>&1
     note ""; note "--leaf $n (exit $?):"; grep -E '^\| (Damaged|base|persistent|whilewhile|wide)' "$out/logs/leaf-$n.md" >> "$summary"
+  done
+fi
+# The wide BVH's node width (issue #3): at most 8 (default) or 4 children a node, the wide traversal
+# variants against base, with the host twins' work per ray (--work).
+if want widek; then
+  note ""; note "### clpt_trace_bench --device nvidia --wide-children K (wide node width)"
+  for k in 8 4; do
+    timeout 150 "$build/tests/bench/clpt_trace_bench" --device nvidia --wide-children $k --reps 3 --work \
+      --variants base,wide,wide_scalar,wide_bitloop,wide_rayspace_bitloop "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+      "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/widek-$k.md" 2>&1
+    note ""; note "--wide-children $k (exit $?):"; grep -E '^\| ' "$out/logs/widek-$k.md" >> "$summary"
   done
 fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
