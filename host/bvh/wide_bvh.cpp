@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <functional>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -97,7 +99,8 @@ bool wide_child_box(const WideBvhNode& n, uint32_t slot, Aabb* box) {
   return true;
 }
 
-WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint32_t max_children) {
+WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint32_t max_children,
+                       WideCollapse collapse) {
   if (max_children < 2 || max_children > kWidth)
     throw std::invalid_argument("build_wide_bvh: max_children " + std::to_string(max_children) + " is outside 2…8");
   WideBvh out;
@@ -121,6 +124,119 @@ WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint3
       k.kind = Candidate::kInner, k.node = c.index;
     }
     return k;
+  };
+
+  // ---- SAH-optimal collapse (WideCollapse::Sah): per binary inner node n and slot budget i (1…8),
+  // cost[n][i] is the least SAH cost of n's subtree when it may occupy i slots of its parent's wide
+  // node: as one slot (a wide node of its own: A(n)·c_node plus its children sharing max_children
+  // slots) or, for i ≥ 2, with its two children sharing the i slots. open[n][i] records the choice
+  // (0: one slot, j: the children share j ≤ i slots) and left[n][j] child 0's share of j slots. A
+  // binary leaf costs A·c_tri·count in ceil(count / 3) slots, or a wide node of its own in one
+  // slot when it gets fewer. ----
+  constexpr float kNodeCost = 1.0f, kTriangleCost = 0.3f;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::vector<float> dp_cost;
+  std::vector<uint8_t> dp_open, dp_left;
+  auto child_area = [](const BvhChild& c) {
+    Aabb b;
+    b.min = glm::vec3(c.min_x, c.min_y, c.min_z);
+    b.max = glm::vec3(c.max_x, c.max_y, c.max_z);
+    return half_area(b);
+  };
+  auto item_cost = [&](const BvhChild& c, uint32_t i) {
+    if (c.count > 0) {
+      const float leaf = child_area(c) * kTriangleCost * float(c.count);
+      return (c.count + kMaxLeafTriangles - 1) / kMaxLeafTriangles <= i ? leaf : child_area(c) * kNodeCost + leaf;
+    }
+    return dp_cost[size_t(c.index) * kWidth + (i - 1)];
+  };
+  // Least cost of n's valid children sharing j slots, and child 0's share.
+  auto share = [&](uint32_t n, uint32_t j, uint32_t* k_best) {
+    const BvhChild& c0 = bn[n].child[0];
+    const BvhChild& c1 = bn[n].child[1];
+    const bool v0 = c0.index != CLPT_INVALID_INDEX, v1 = c1.index != CLPT_INVALID_INDEX;
+    *k_best = 0;
+    if (!v0 && !v1) return 0.0f;
+    if (!v0 || !v1) {
+      *k_best = v0 ? j : 0;
+      return item_cost(v0 ? c0 : c1, j);
+    }
+    float best = kInf;
+    for (uint32_t k = 1; k < j; ++k) {
+      const float c = item_cost(c0, k) + item_cost(c1, j - k);
+      if (c < best) best = c, *k_best = k;
+    }
+    return best;
+  };
+  if (collapse == WideCollapse::Sah && !bn.empty()) {
+    dp_cost.assign(bn.size() * kWidth, kInf);
+    dp_open.assign(bn.size() * kWidth, 0);
+    dp_left.assign(bn.size() * kWidth, 0);
+    // Post-order over the inner nodes reachable from the root.
+    std::vector<uint32_t> order, stack{0u};
+    while (!stack.empty()) {
+      const uint32_t n = stack.back();
+      stack.pop_back();
+      order.push_back(n);
+      for (const BvhChild& c : bn[n].child)
+        if (c.index != CLPT_INVALID_INDEX && c.count == 0) stack.push_back(c.index);
+    }
+    for (auto it = order.rbegin(); it != order.rend(); ++it) {
+      const uint32_t n = *it;
+      float area = 0.0f;
+      {
+        Aabb b;
+        for (const BvhChild& c : bn[n].child)
+          if (c.index != CLPT_INVALID_INDEX) {
+            Aabb cb;
+            cb.min = glm::vec3(c.min_x, c.min_y, c.min_z);
+            cb.max = glm::vec3(c.max_x, c.max_y, c.max_z);
+            grow(&b, cb);
+          }
+        area = half_area(b);
+      }
+      float* cost = &dp_cost[size_t(n) * kWidth];
+      uint8_t* open = &dp_open[size_t(n) * kWidth];
+      uint8_t* left = &dp_left[size_t(n) * kWidth];
+      uint32_t k = 0;
+      for (uint32_t j = 1; j <= kWidth; ++j) {
+        share(n, j, &k);
+        left[j - 1] = uint8_t(k);
+      }
+      cost[0] = area * kNodeCost + share(n, max_children, &k);
+      open[0] = 0;
+      for (uint32_t i = 2; i <= kWidth; ++i) {
+        cost[i - 1] = cost[i - 2];
+        open[i - 1] = open[i - 2];
+        const float d = share(n, i, &k);
+        if (d < cost[i - 1]) cost[i - 1] = d, open[i - 1] = uint8_t(i);
+      }
+    }
+  }
+  // The slots the DP chose for an item given i slots, appended to *out.
+  std::function<void(const BvhChild&, uint32_t, std::vector<Candidate>*)> expand;
+  auto expand_children = [&](uint32_t n, uint32_t j, std::vector<Candidate>* slots_out) {
+    const BvhChild& c0 = bn[n].child[0];
+    const BvhChild& c1 = bn[n].child[1];
+    const bool v0 = c0.index != CLPT_INVALID_INDEX, v1 = c1.index != CLPT_INVALID_INDEX;
+    if (v0 && v1) {
+      const uint32_t k = dp_left[size_t(n) * kWidth + (j - 1)];
+      expand(c0, k, slots_out);
+      expand(c1, j - k, slots_out);
+    } else if (v0 || v1) {
+      expand(v0 ? c0 : c1, j, slots_out);
+    }
+  };
+  expand = [&](const BvhChild& c, uint32_t i, std::vector<Candidate>* slots_out) {
+    Candidate k = candidate(c);
+    if (c.count > 0) {
+      if (slots_of(k) > i) k.kind = Candidate::kWrappedLeaf;
+      slots_out->push_back(k);
+      return;
+    }
+    const uint32_t j = dp_open[size_t(c.index) * kWidth + (i - 1)];
+    if (j == 0) slots_out->push_back(k);
+    else expand_children(c.index, j, slots_out);
   };
 
   // Node 0: the scene box, exact (the far-origin step must use the binary root's box bit for bit).
@@ -174,14 +290,18 @@ WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint3
     // Leaves that do not fit become nodes of their own, largest first. (A wrapped leaf's own node
     // may use up to 8 slots whatever max_children is.)
     const uint32_t limit = job.source.kind == Candidate::kWrappedLeaf ? kWidth : max_children;
+    if (collapse == WideCollapse::Sah && job.source.kind == Candidate::kInner) {
+      cand.clear();
+      expand_children(job.source.node, limit, &cand);
+    }
     while (used() > limit) {
       auto it = std::max_element(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
         return (a.kind == Candidate::kLeaf ? a.count : 0u) < (b.kind == Candidate::kLeaf ? b.count : 0u);
       });
       it->kind = Candidate::kWrappedLeaf;
     }
-    // Open inner children, largest surface area first, while the result fits.
-    for (;;) {
+    // Open inner children, largest surface area first, while the result fits (greedy collapse).
+    for (; collapse == WideCollapse::Greedy;) {
       int best = -1;
       float best_area = -1.0f;
       const uint32_t now = used();

@@ -103,6 +103,9 @@ PackOptions default_pack_options() {
   const bool binary = b && std::strcmp(b, "binary") == 0, wide = b && std::strcmp(b, "wide") == 0;
   o.wide_bvh = !binary;
   o.bvh_layout = binary ? BvhLayout::Binary : (wide ? BvhLayout::Wide : BvhLayout::Auto);
+  const char* c = std::getenv("CLPT_BVH_COLLAPSE");
+  if (c && std::strcmp(c, "sah") == 0) o.wide_collapse = WideCollapse::Sah;
+  else if (c && std::strcmp(c, "greedy") == 0) o.wide_collapse = WideCollapse::Greedy;
   return o;
 }
 
@@ -357,7 +360,7 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
   Bvh bvh = build_bvh(bounds, bvh_settings);
   if (options.wide_bvh) {
     // Re-orders the triangles (and bvh's leaves with them) so both BVHs index one set of arrays.
-    WideBvh wide = build_wide_bvh(&bvh, bounds, options.wide_children);
+    WideBvh wide = build_wide_bvh(&bvh, bounds, options.wide_children, options.wide_collapse);
     out.wide_nodes = std::move(wide.nodes);
     out.wide_depth = wide.depth;
   }

@@ -4,7 +4,7 @@
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
 //                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
-//                    [--leaf N] [--wide-children N] [--work] SCENE...
+//                    [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -17,6 +17,8 @@
 // down to N triangles (BvhBuildSettings::max_leaf_size, default 4; the wide BVH is collapsed from it).
 // `--wide-children N` (2–8): the wide BVH's nodes hold at most N children (build_wide_bvh's
 // max_children; `wide_scalar` skips the empty slots, so it then tests at most N boxes a visit).
+// `--collapse sah`: the wide BVH collapsed by SAH-optimal dynamic programming (WideCollapse::Sah)
+// instead of greedily.
 // `--work`: also the host twins' traversal work per ray (nodes visited, triangles tested; every 16th
 // ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
 // it is that device's cost per node and triangle.
@@ -225,7 +227,8 @@ int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] [--leaf N] [--wide-children N] [--work] SCENE...\nvariants:");
+               "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work]\n"
+               "                        SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
   return 2;
@@ -244,6 +247,7 @@ int main(int argc, char** argv) {
   clpt::BvhBuildSettings bvh_settings;
   bool work = false;
   uint32_t wide_children = 8;
+  clpt::WideCollapse collapse = clpt::WideCollapse::Greedy;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];
@@ -252,6 +256,11 @@ int main(int argc, char** argv) {
     else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
     else if (a == "--quick") quick = true;
     else if (a == "--work") work = true;
+    else if (a == "--collapse" && i + 1 < argc) {
+      const std::string c = argv[++i];
+      if (c != "greedy" && c != "sah") return usage();
+      collapse = c == "sah" ? clpt::WideCollapse::Sah : clpt::WideCollapse::Greedy;
+    }
     else if (a == "--wide-children" && i + 1 < argc) {
       const int n = std::atoi(argv[++i]);
       if (n < 2 || n > 8) return usage();
@@ -309,8 +318,8 @@ int main(int argc, char** argv) {
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
     std::printf("binary BVH leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
-                "(--wide-children)\n\n",
-                bvh_settings.max_leaf_size, wide_children);
+                "(--wide-children), collapsed %s (--collapse)\n\n",
+                bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily");
     if (variants.size() > 1) {
       std::printf("variants:");
       for (const Variant& v : variants)
@@ -333,6 +342,7 @@ int main(int argc, char** argv) {
       clpt::PackOptions po = clpt::default_pack_options();
       po.wide_bvh = true;
       po.wide_children = wide_children;
+      po.wide_collapse = collapse;
       clpt::PackedScene packed = clpt::pack_scene(scene, bvh_settings, po);
       std::string src = sources.preprocess("tests/traverse_variants.cl");
       const std::string base_options = "-cl-std=CL1.2 -DCLPT_BVH_STACK_SIZE=" + std::to_string(packed.bvh_depth + 1);

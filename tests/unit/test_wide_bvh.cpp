@@ -78,11 +78,12 @@ struct Built {
   Tris tris;  // in the (shared) leaf order
 };
 
-Built build(const Tris& original, const clpt::BvhBuildSettings& settings = {}, uint32_t max_children = 8) {
+Built build(const Tris& original, const clpt::BvhBuildSettings& settings = {}, uint32_t max_children = 8,
+            clpt::WideCollapse collapse = clpt::WideCollapse::Greedy) {
   Built b;
   const std::vector<Aabb> bounds = bounds_of(original);
   b.bvh = clpt::build_bvh(bounds, settings);
-  b.wide = clpt::build_wide_bvh(&b.bvh, bounds, max_children);
+  b.wide = clpt::build_wide_bvh(&b.bvh, bounds, max_children, collapse);
   for (uint32_t i : b.wide.triangle_order) b.tris.push_back(original[i]);
   return b;
 }
@@ -291,6 +292,51 @@ TEST(WideBvh, MaxChildrenCapsTheOccupiedSlots) {
   Bvh bvh = clpt::build_bvh(bounds);
   EXPECT_THROW(clpt::build_wide_bvh(&bvh, bounds, 1), std::invalid_argument);
   EXPECT_THROW(clpt::build_wide_bvh(&bvh, bounds, 9), std::invalid_argument);
+}
+
+float half_area_of(const Aabb& b) {
+  const glm::vec3 e = glm::max(b.max - b.min, glm::vec3(0.0f));
+  return e.x * e.y + e.y * e.z + e.z * e.x;
+}
+
+// The wide tree's SAH cost from its decoded boxes, with the collapse's constants: each inner slot
+// (a node visit) costs its box's area, each leaf slot 0.3 × its triangles × its box's area.
+double wide_sah_cost(const WideBvh& w) {
+  double cost = 0.0;
+  for (size_t i = 1; i < w.nodes.size(); ++i) {
+    const WideBvhNode& n = w.nodes[i];
+    for (uint32_t s = 0; s < 8; ++s) {
+      const uint32_t m = meta_of(n, s);
+      Aabb box;
+      if (m == 0 || !clpt::wide_child_box(n, s, &box)) continue;
+      if (n.exps_imask >> 24 & (1u << s)) cost += half_area_of(box);
+      else cost += 0.3 * half_area_of(box) * __builtin_popcount(m >> 5);
+    }
+  }
+  return cost;
+}
+
+// The SAH-optimal collapse (WideCollapse::Sah): the same invariants and exact traversal as the
+// greedy one, a wide tree of no higher SAH cost, and no more node visits per ray on these scenes.
+TEST(WideBvh, SahCollapseIsExactAndNoCostlier) {
+  Tris spheres = uv_sphere(glm::vec3(0.0f), 1.0f, 24, 48);
+  for (const TriangleGeom& t : uv_sphere(glm::vec3(1.5f, 0.3f, -0.2f), 0.6f, 16, 32)) spheres.push_back(t);
+  for (const Tris& tris : {spheres, soup(5000, 7)}) {
+    Built g = build(tris);
+    Built s = build(tris, {}, 8, clpt::WideCollapse::Sah);
+    check_invariants(s);
+    check_traversal(s, 4000, 4);
+    const double cg = wide_sah_cost(g.wide), cs = wide_sah_cost(s.wide);
+    clpt::TraversalStats wg, ws;
+    const std::vector<HostRay> rays = rays_for(tris, 20000, 5);  // one ray set for both trees
+    for (const HostRay& r : rays) clpt::intersect_closest_wide(g.wide, g.tris, r, &wg);
+    for (const HostRay& r : rays) clpt::intersect_closest_wide(s.wide, s.tris, r, &ws);
+    std::printf("%zu triangles: SAH cost greedy %.1f, SAH collapse %.1f; nodes %zu / %zu; node visits per ray %.3f / %.3f\n",
+                tris.size(), cg, cs, g.wide.nodes.size(), s.wide.nodes.size(), double(wg.nodes) / 20000.0,
+                double(ws.nodes) / 20000.0);
+    EXPECT_LE(cs, cg * 1.0001);
+    EXPECT_LE(ws.nodes, wg.nodes);
+  }
 }
 
 TEST(WideBvh, LargeLeavesAreSplitOrWrapped) {
