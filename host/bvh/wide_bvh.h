@@ -30,13 +30,13 @@ struct WideBvh {
 // max_children (2…8) caps a node's occupied slots, for A/B runs of narrower nodes in the same
 // encoding (a traversal that skips empty slots then tests fewer boxes per visit); a binary leaf that
 // needs more slots than that still gets a node of its own, with up to 8.
-// collapse: Greedy (above), or Sah: which binary descendants become a node's slots is chosen by
+// collapse: Greedy (above), or Sah (the default): which binary descendants become a node's slots is chosen by
 // dynamic programming over the binary tree to minimise the wide tree's SAH cost (Ylitie, Karras &
 // Laine 2017, section 3: C = Σ A(node)·c_node over wide nodes + Σ A(leaf)·c_tri·triangles, with
 // c_node = 1, c_tri = 0.3), binary leaves kept whole as in the greedy collapse.
 enum class WideCollapse { Greedy, Sah };
 WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint32_t max_children = 8,
-                       WideCollapse collapse = WideCollapse::Greedy);
+                       WideCollapse collapse = WideCollapse::Sah);
 
 // Child `slot`'s box decoded exactly as the kernel decodes it (p + q·2^e in float), false for an
 // empty slot. Exposed for tests (the decoded box must contain the subtree).

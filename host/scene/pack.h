@@ -62,7 +62,7 @@ struct PackOptions {
   bool wide_bvh = true;
   BvhLayout bvh_layout = BvhLayout::Auto;
   uint32_t wide_children = 8;  // build_wide_bvh's max_children (A/B runs; renderers use 8)
-  WideCollapse wide_collapse = WideCollapse::Greedy;  // build_wide_bvh's (env CLPT_BVH_COLLAPSE=greedy|sah)
+  WideCollapse wide_collapse = WideCollapse::Sah;  // build_wide_bvh's (env CLPT_BVH_COLLAPSE=greedy|sah)
 };
 
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).

@@ -847,7 +847,7 @@ int main(int argc, char** argv) {
       const char* name;
       const char* stack;
       const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default
-      const char* bvh;         // CLPT_BVH (wide-sah: wide with CLPT_BVH_COLLAPSE=sah)
+      const char* bvh;         // CLPT_BVH (wide-greedy: wide with CLPT_BVH_COLLAPSE=greedy)
     } variants[] = {{"slot stack", "slot", "", "binary"},
                     {"t-near stack", "tnear", "", "binary"},
                     {"while-while", "whilewhile", "", "binary"},
@@ -857,7 +857,7 @@ int main(int argc, char** argv) {
                     {"wide BVH", "slot", "", "wide"},
                     {"wide BVH, 8x8 groups", "slot", "8x8", "wide"},
                     {"wide BVH, 16x4 groups", "slot", "16x4", "wide"},
-                    {"wide BVH, SAH collapse", "slot", "", "wide-sah"}};
+                    {"wide BVH, greedy collapse", "slot", "", "wide-greedy"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
@@ -870,14 +870,14 @@ int main(int argc, char** argv) {
       clpt_scene s_binary = load(ctx, path);
       setenv("CLPT_BVH", "wide", 1);
       clpt_scene s_wide = load(ctx, path);
-      setenv("CLPT_BVH_COLLAPSE", "sah", 1);
-      clpt_scene s_wide_sah = load(ctx, path);
+      setenv("CLPT_BVH_COLLAPSE", "greedy", 1);
+      clpt_scene s_wide_greedy = load(ctx, path);
       unsetenv("CLPT_BVH_COLLAPSE");
       unsetenv("CLPT_BVH");
       clpt_renderer r[kVariants];
       for (int v = 0; v < kVariants; ++v) {
         const clpt_scene s = std::strcmp(variants[v].bvh, "wide") == 0       ? s_wide
-                             : std::strcmp(variants[v].bvh, "wide-sah") == 0 ? s_wide_sah
+                             : std::strcmp(variants[v].bvh, "wide-greedy") == 0 ? s_wide_greedy
                                                                               : s_binary;
         setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         if (*variants[v].work_group) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
@@ -895,7 +895,7 @@ int main(int argc, char** argv) {
       }
       clpt_scene_release(s_binary);
       clpt_scene_release(s_wide);
-      clpt_scene_release(s_wide_sah);
+      clpt_scene_release(s_wide_greedy);
       std::fflush(stdout);
     }
   }

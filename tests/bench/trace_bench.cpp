@@ -17,8 +17,8 @@
 // down to N triangles (BvhBuildSettings::max_leaf_size, default 4; the wide BVH is collapsed from it).
 // `--wide-children N` (2–8): the wide BVH's nodes hold at most N children (build_wide_bvh's
 // max_children; `wide_scalar` skips the empty slots, so it then tests at most N boxes a visit).
-// `--collapse sah`: the wide BVH collapsed by SAH-optimal dynamic programming (WideCollapse::Sah)
-// instead of greedily.
+// `--collapse greedy|sah`: the wide BVH collapsed greedily or (the default, as the renderer) by
+// SAH-optimal dynamic programming (WideCollapse).
 // `--work`: also the host twins' traversal work per ray (nodes visited, triangles tested; every 16th
 // ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
 // it is that device's cost per node and triangle.
@@ -247,7 +247,7 @@ int main(int argc, char** argv) {
   clpt::BvhBuildSettings bvh_settings;
   bool work = false;
   uint32_t wide_children = 8;
-  clpt::WideCollapse collapse = clpt::WideCollapse::Greedy;
+  clpt::WideCollapse collapse = clpt::WideCollapse::Sah;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--device" && i + 1 < argc) device = argv[++i];

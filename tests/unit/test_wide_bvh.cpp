@@ -79,7 +79,7 @@ struct Built {
 };
 
 Built build(const Tris& original, const clpt::BvhBuildSettings& settings = {}, uint32_t max_children = 8,
-            clpt::WideCollapse collapse = clpt::WideCollapse::Greedy) {
+            clpt::WideCollapse collapse = clpt::WideCollapse::Sah) {
   Built b;
   const std::vector<Aabb> bounds = bounds_of(original);
   b.bvh = clpt::build_bvh(bounds, settings);
@@ -153,9 +153,11 @@ uint32_t check_subtree(const Built& b, uint32_t node, uint32_t level, std::vecto
   return total;
 }
 
-// deepening_allowed: nodes capped below 8 children (max_children) may wrap leaves that an 8-wide
-// node would hold, one level deeper.
-void check_invariants(const Built& b, bool deepening_allowed = false) {
+// The greedy collapse never makes the tree deeper than the binary one. The SAH collapse (the
+// default) and nodes capped below 8 children (max_children) may give a binary leaf a wide node of
+// its own (a wrapped leaf) where an 8-wide greedy node would hold it: at most one level deeper,
+// since wrapped leaves are leaves.
+void check_invariants(const Built& b, bool greedy = false) {
   ASSERT_GE(b.wide.nodes.size(), 2u);
   // A permutation of the original triangles.
   std::vector<uint32_t> order = b.wide.triangle_order;
@@ -168,9 +170,8 @@ void check_invariants(const Built& b, bool deepening_allowed = false) {
   EXPECT_EQ(total, b.tris.size());
   for (size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], 1) << "triangle " << i;
   EXPECT_EQ(max_level, b.wide.depth);
-  if (!deepening_allowed) {
-    EXPECT_LE(b.wide.depth, std::max(b.bvh.depth, 1u)) << "collapsing never deepens the tree";
-  }
+  EXPECT_LE(b.wide.depth, std::max(b.bvh.depth, 1u) + (greedy ? 0u : 1u))
+      << (greedy ? "the greedy collapse never deepens the tree" : "only wrapped leaves add a level");
 }
 
 std::vector<HostRay> rays_for(const Tris& t, size_t n, uint32_t seed) {
@@ -271,7 +272,7 @@ TEST(WideBvh, MaxChildrenCapsTheOccupiedSlots) {
   for (const TriangleGeom& t : soup(3000, 5)) spheres.push_back(t);
   for (uint32_t k : {2u, 4u, 6u}) {
     Built b = build(spheres, {}, k);
-    check_invariants(b, true);
+    check_invariants(b);
     check_traversal(b, 5000, 3);
     size_t over = 0, inner_nodes = 0;
     for (size_t i = 1; i < b.wide.nodes.size(); ++i) {
@@ -322,8 +323,10 @@ TEST(WideBvh, SahCollapseIsExactAndNoCostlier) {
   Tris spheres = uv_sphere(glm::vec3(0.0f), 1.0f, 24, 48);
   for (const TriangleGeom& t : uv_sphere(glm::vec3(1.5f, 0.3f, -0.2f), 0.6f, 16, 32)) spheres.push_back(t);
   for (const Tris& tris : {spheres, soup(5000, 7)}) {
-    Built g = build(tris);
+    Built g = build(tris, {}, 8, clpt::WideCollapse::Greedy);
     Built s = build(tris, {}, 8, clpt::WideCollapse::Sah);
+    check_invariants(g, true);
+    check_traversal(g, 4000, 4);
     check_invariants(s);
     check_traversal(s, 4000, 4);
     const double cg = wide_sah_cost(g.wide), cs = wide_sah_cost(s.wide);
