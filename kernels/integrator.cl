@@ -413,8 +413,8 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
                      __global uint* film_count, __global uint* nonfinite_count) {
   const uint px = (uint)get_global_id(0);
   const uint py = params->row_begin + (uint)get_global_id(1);
-  /* The launch may be padded to whole work-groups in both directions. */
-  if (px >= params->width || (uint)get_global_id(1) >= params->row_count || py >= params->height) return;
+  /* The launch may be padded to whole work-groups in both directions; the band ends inside the film. */
+  if (px >= params->width || (uint)get_global_id(1) >= params->row_count) return;
   SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials, textures,
                                      texture_levels, texels);
   Lights lights;

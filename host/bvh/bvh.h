@@ -62,6 +62,17 @@ struct HostRay {
   float tmax = 3.4e38f;
 };
 
+// The host form of a RayRecord (layout.h: origin.w = tmin, direction.w = tmax), as the trace
+// kernels read it.
+inline HostRay host_ray(const RayRecord& r) {
+  HostRay h;
+  h.origin = glm::vec3(r.origin.x, r.origin.y, r.origin.z);
+  h.direction = glm::vec3(r.direction.x, r.direction.y, r.direction.z);
+  h.tmin = r.origin.w;
+  h.tmax = r.direction.w;
+  return h;
+}
+
 struct HostHit {
   float t = 0.0f;
   float u = 0.0f, v = 0.0f;              // barycentrics of v1 and v2

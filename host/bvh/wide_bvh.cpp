@@ -198,18 +198,18 @@ WideBvh build_wide_bvh(Bvh* bvh, const std::vector<Aabb>& triangle_bounds, uint3
       float* cost = &dp_cost[size_t(n) * kWidth];
       uint8_t* open = &dp_open[size_t(n) * kWidth];
       uint8_t* left = &dp_left[size_t(n) * kWidth];
-      uint32_t k = 0;
+      float shared[kWidth];  // the children sharing j slots: shared[j - 1], child 0's share left[j - 1]
       for (uint32_t j = 1; j <= kWidth; ++j) {
-        share(n, j, &k);
+        uint32_t k = 0;
+        shared[j - 1] = share(n, j, &k);
         left[j - 1] = uint8_t(k);
       }
-      cost[0] = area * kNodeCost + share(n, max_children, &k);
+      cost[0] = area * kNodeCost + shared[max_children - 1];
       open[0] = 0;
       for (uint32_t i = 2; i <= kWidth; ++i) {
         cost[i - 1] = cost[i - 2];
         open[i - 1] = open[i - 2];
-        const float d = share(n, i, &k);
-        if (d < cost[i - 1]) cost[i - 1] = d, open[i - 1] = uint8_t(i);
+        if (shared[i - 1] < cost[i - 1]) cost[i - 1] = shared[i - 1], open[i - 1] = uint8_t(i);
       }
     }
   }

@@ -174,20 +174,21 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   }
   stack_ = wide_bvh_ ? TravStack::Slot : stack;
   uint32_t wg[2] = {config_.work_group[0], config_.work_group[1]};
+  std::string source = "render work-group " + std::to_string(wg[0]) + "x" + std::to_string(wg[1]);
   if (wg[0] == 0 && wg[1] == 0) {
     if (const char* v = std::getenv("CLPT_PT_WORKGROUP"); v && *v) {
       unsigned w = 0, h = 0;
       char tail = 0;
-      if (std::sscanf(v, "%ux%u%c", &w, &h, &tail) != 2 || w == 0 || h == 0 || uint64_t(w) * h > 1024)
-        fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WORKGROUP=") + v + ": expected WxH, 1 ≤ W·H ≤ 1024");
-      wg[0] = w, wg[1] = h;
+      if (std::sscanf(v, "%ux%u%c", &w, &h, &tail) == 2) wg[0] = w, wg[1] = h;
+      else wg[0] = wg[1] = ~0u;  // rejected below
+      source = std::string("CLPT_PT_WORKGROUP=") + v;
     }
-  } else if (wg[0] == 0 || wg[1] == 0 || uint64_t(wg[0]) * wg[1] > 1024) {
-    fail(CLPT_ERROR_INVALID_ARGUMENT, "render work-group " + std::to_string(wg[0]) + "x" + std::to_string(wg[1]) +
-                                          ": expected W, H ≥ 1 and W·H ≤ 1024");
   }
+  const bool unset = wg[0] == 0 && wg[1] == 0;
+  if (!unset && (wg[0] == 0 || wg[1] == 0 || uint64_t(wg[0]) * wg[1] > 1024))
+    fail(CLPT_ERROR_INVALID_ARGUMENT, source + ": expected WxH with W, H ≥ 1 and W·H ≤ 1024");
   // Unset: the driver's choice on GPUs; on CPUs a fixed 64×1 (see launch).
-  if (wg[0] == 0 && !gpu) wg[0] = kCpuWorkGroupWidth, wg[1] = 1;
+  if (unset && !gpu) wg[0] = kCpuWorkGroupWidth, wg[1] = 1;
   work_group_[0] = wg[0];
   work_group_[1] = wg[1];
 }

@@ -170,15 +170,6 @@ size_t any_mismatches(const std::vector<uint32_t>& a, const std::vector<uint32_t
   return m;
 }
 
-clpt::HostRay host_ray(const RayRecord& r) {
-  clpt::HostRay h;
-  h.origin = glm::vec3(r.origin.x, r.origin.y, r.origin.z);
-  h.direction = glm::vec3(r.direction.x, r.direction.y, r.direction.z);
-  h.tmin = r.origin.w;
-  h.tmax = r.direction.w;
-  return h;
-}
-
 // The host twins' work per ray (TraversalStats: nodes visited, triangles tested) over every 16th
 // ray of each set, binary and wide: rows of the --work table.
 std::string work_row(const std::string& name, const clpt::PackedScene& packed, const std::vector<RayRecord>& primary,
@@ -205,7 +196,7 @@ std::string work_row(const std::string& name, const clpt::PackedScene& packed, c
     clpt::TraversalStats b, w;
     size_t n = 0;
     for (size_t i = 0; i < st.rays->size(); i += 16, ++n) {
-      const clpt::HostRay r = host_ray((*st.rays)[i]);
+      const clpt::HostRay r = clpt::host_ray((*st.rays)[i]);
       if (st.any) {
         clpt::intersect_any(bvh, packed.triangles, r, &b);
         clpt::intersect_any_wide(wide, packed.triangles, r, &w);

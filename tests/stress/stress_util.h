@@ -289,14 +289,7 @@ inline TraceScene make_trace_scene(const std::vector<glm::vec3>& p, const std::v
 }
 inline TraceScene make_trace_scene(const Mesh& m) { return make_trace_scene(m.p, m.tri); }
 
-inline clpt::HostRay host_ray(const RayRecord& r) {
-  clpt::HostRay h;
-  h.origin = v3(r.origin);
-  h.direction = v3(r.direction);
-  h.tmin = r.origin.w;
-  h.tmax = r.direction.w;
-  return h;
-}
+using clpt::host_ray;
 
 // ---- The device side ----
 // kernels/tests/stress_test.cl on the suite's device, one program per BVH stack size.

@@ -64,15 +64,7 @@ std::vector<RayRecord> random_rays(const clpt::Scene& s, size_t n, uint32_t seed
   return rays;
 }
 
-// The host form of a RayRecord (origin.w = tmin, direction.w = tmax).
-clpt::HostRay host_ray(const RayRecord& rec) {
-  clpt::HostRay r;
-  r.origin = glm::vec3(rec.origin.x, rec.origin.y, rec.origin.z);
-  r.direction = glm::vec3(rec.direction.x, rec.direction.y, rec.direction.z);
-  r.tmin = rec.origin.w;
-  r.tmax = rec.direction.w;
-  return r;
-}
+using clpt::host_ray;
 
 // wide: the compressed 8-wide BVH (-DCLPT_BVH_WIDE) instead of the binary one; the reference is then
 // brute force or the binary host BVH over the same (re-ordered) triangles.
