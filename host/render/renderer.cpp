@@ -28,8 +28,11 @@ DeviceBuffer upload(cl_context ctx, const std::vector<T>& data, const char* what
 constexpr double kTargetLaunchSecondsGpu = 0.03;
 constexpr double kTargetLaunchSecondsCpu = 0.25;
 constexpr size_t kCpuWorkGroupWidth = 64;
-// The GPU default (Auto), from the H100 measurements in tests/bench/RESULTS.md.
-constexpr TravStack kGpuTravStack = TravStack::TNear;
+// The GPU defaults (Auto traversal, unset work-group), from the H100 measurements in
+// tests/bench/RESULTS.md (clpt_bench --only stack, seventh session): the while-while traversal in
+// 8x8 work-groups renders 1.63x the t-near stack in the driver's work-groups.
+constexpr TravStack kGpuTravStack = TravStack::WhileWhile;
+constexpr uint32_t kGpuWorkGroup[2] = {8, 8};
 
 // An environment variable's value if it is one of `choices` (else an error; unset: nullptr).
 const char* env_choice(const char* name, std::initializer_list<const char*> choices) {
@@ -175,20 +178,26 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   stack_ = wide_bvh_ ? TravStack::Slot : stack;
   uint32_t wg[2] = {config_.work_group[0], config_.work_group[1]};
   std::string source = "render work-group " + std::to_string(wg[0]) + "x" + std::to_string(wg[1]);
+  bool driver = false;
   if (wg[0] == 0 && wg[1] == 0) {
     if (const char* v = std::getenv("CLPT_PT_WORKGROUP"); v && *v) {
       unsigned w = 0, h = 0;
       char tail = 0;
-      if (std::sscanf(v, "%ux%u%c", &w, &h, &tail) == 2) wg[0] = w, wg[1] = h;
+      if (std::strcmp(v, "driver") == 0) driver = true;
+      else if (std::sscanf(v, "%ux%u%c", &w, &h, &tail) == 2) wg[0] = w, wg[1] = h;
       else wg[0] = wg[1] = ~0u;  // rejected below
       source = std::string("CLPT_PT_WORKGROUP=") + v;
     }
   }
   const bool unset = wg[0] == 0 && wg[1] == 0;
   if (!unset && (wg[0] == 0 || wg[1] == 0 || uint64_t(wg[0]) * wg[1] > 1024))
-    fail(CLPT_ERROR_INVALID_ARGUMENT, source + ": expected WxH with W, H ≥ 1 and W·H ≤ 1024");
-  // Unset: the driver's choice on GPUs; on CPUs a fixed 64×1 (see launch).
-  if (unset && !gpu) wg[0] = kCpuWorkGroupWidth, wg[1] = 1;
+    fail(CLPT_ERROR_INVALID_ARGUMENT,
+         source + ": expected WxH with W, H ≥ 1 and W·H ≤ 1024, or driver");
+  // Unset: 8×8 on GPUs; on CPUs a fixed 64×1 (see launch). "driver": the driver's choice.
+  if (unset && !driver) {
+    wg[0] = gpu ? kGpuWorkGroup[0] : uint32_t(kCpuWorkGroupWidth);
+    wg[1] = gpu ? kGpuWorkGroup[1] : 1;
+  }
   work_group_[0] = wg[0];
   work_group_[1] = wg[1];
 }
@@ -256,8 +265,8 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
                   film_sum_.get(), film_count_.get(), nonfinite_.get());
   // On a CPU a fixed work-group shape (the kernel skips the padding): PoCL compiles a kernel per
   // work-group size at its first launch, and letting it choose from the global size made every new
-  // row-band height a compile of ~0.5 s inside the timed render. GPUs: the driver's choice unless a
-  // shape is configured. A fixed shape pads the global size to whole groups; the kernel skips the
+  // row-band height a compile of ~0.5 s inside the timed render. GPUs: 8x8 unless a shape is
+  // configured (CLPT_PT_WORKGROUP=driver: the driver's choice). A fixed shape pads the global size to whole groups; the kernel skips the
   // padding.
   const size_t local[2] = {work_group_[0], work_group_[1]};
   const bool fixed = local[0] != 0;

@@ -32,8 +32,8 @@ struct RendererConfig {
   std::string cache_dir;            // "" = no program cache
   bool kernel_werror = false;
   TravStack trav_stack = TravStack::Auto;
-  // The render kernel's work-group shape (pixels × rows); {0, 0}: env CLPT_PT_WORKGROUP=WxH if set,
-  // else the driver's choice on GPUs and 64×1 on CPUs (renderer.cpp).
+  // The render kernel's work-group shape (pixels × rows); {0, 0}: env CLPT_PT_WORKGROUP=WxH (or
+  // =driver, the driver's choice) if set, else 8×8 on GPUs and 64×1 on CPUs (renderer.cpp).
   uint32_t work_group[2] = {0, 0};
 };
 

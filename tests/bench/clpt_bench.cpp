@@ -848,16 +848,18 @@ int main(int argc, char** argv) {
       const char* stack;
       const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default
       const char* bvh;         // CLPT_BVH (wide-greedy: wide with CLPT_BVH_COLLAPSE=greedy)
-    } variants[] = {{"slot stack", "slot", "", "binary"},
-                    {"t-near stack", "tnear", "", "binary"},
-                    {"while-while", "whilewhile", "", "binary"},
+    } variants[] = {{"slot stack, driver's groups", "slot", "driver", "binary"},
+                    {"t-near stack, driver's groups", "tnear", "driver", "binary"},
+                    {"while-while, driver's groups", "whilewhile", "driver", "binary"},
                     {"t-near stack, 8x8 groups", "tnear", "8x8", "binary"},
                     {"while-while, 8x8 groups", "whilewhile", "8x8", "binary"},
-                    {"while-while, 32x2 groups", "whilewhile", "32x2", "binary"},
-                    {"wide BVH", "slot", "", "wide"},
+                    {"while-while, 8x4 groups", "whilewhile", "8x4", "binary"},
+                    {"while-while, 16x8 groups", "whilewhile", "16x8", "binary"},
+                    {"while-while, 16x16 groups", "whilewhile", "16x16", "binary"},
+                    {"while-while, 4x4 groups", "whilewhile", "4x4", "binary"},
+                    {"default (Auto, unset work-group)", "", "", "binary"},
                     {"wide BVH, 8x8 groups", "slot", "8x8", "wide"},
-                    {"wide BVH, 16x4 groups", "slot", "16x4", "wide"},
-                    {"wide BVH, greedy collapse", "slot", "", "wide-greedy"}};
+                    {"wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
@@ -879,7 +881,8 @@ int main(int argc, char** argv) {
         const clpt_scene s = std::strcmp(variants[v].bvh, "wide") == 0       ? s_wide
                              : std::strcmp(variants[v].bvh, "wide-greedy") == 0 ? s_wide_greedy
                                                                               : s_binary;
-        setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
+        if (*variants[v].stack) setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
+        else unsetenv("CLPT_TRAV_STACK");
         if (*variants[v].work_group) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);

@@ -246,6 +246,16 @@ TEST(Renderer, WorkGroupShapeGivesTheSameFilm) {
   EXPECT_EQ(fa.counts, fb.counts);
   EXPECT_EQ(0, std::memcmp(fa.sums.data(), fc.sums.data(), fa.sums.size() * sizeof(float)));
   EXPECT_EQ(fa.counts, fc.counts);
+  // The driver's choice of shape (the GPU default is 8x8) and a malformed value.
+  setenv("CLPT_PT_WORKGROUP", "driver", 1);
+  Renderer d(s.device, *s.sources, s.scene, s.packed, base);
+  d.render(kSpp, kNeverCancel);
+  const Film fd = read(d);
+  EXPECT_EQ(0, std::memcmp(fa.sums.data(), fd.sums.data(), fa.sums.size() * sizeof(float)));
+  EXPECT_EQ(fa.counts, fd.counts);
+  setenv("CLPT_PT_WORKGROUP", "8by8", 1);
+  EXPECT_THROW(Renderer(s.device, *s.sources, s.scene, s.packed, base), clpt::Error);
+  unsetenv("CLPT_PT_WORKGROUP");
   clpt::RendererConfig bad = config(1);
   bad.work_group[0] = 64;
   bad.work_group[1] = 32;  // 2048 work-items
