@@ -764,7 +764,10 @@ int main(int argc, char** argv) {
     // (host/scene/pack.h), i.e. the kernel a renderer without specialisation would run. Both
     // renderers stay alive and take turns, 5 rounds of seconds/2 each; the best round of each
     // counts, so other load on the machine biases neither side.
-    std::printf("| scene | kernel | Msamples/s (best of 5) | ratio |\n|---|---|---:|---:|\n");
+    // The last two columns say where a scene's wall time goes (the GPU runs have been cut by their
+    // time limit before the last scenes): the kernel build and the whole row, load included.
+    std::printf("| scene | kernel | Msamples/s (best of 5) | ratio | kernel build s | row wall s |\n"
+                "|---|---|---:|---:|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     for (const char* rel : {"DamagedHelmet/DamagedHelmet.cam.gltf", "CornellBox/CornellBox.gltf",
                             "WaterBottle/PF_WaterBottle_MR.cam.gltf", "Suzanne/Suzanne.cam.gltf",
@@ -775,13 +778,17 @@ int main(int argc, char** argv) {
       if (exists(path)) scenes.push_back(path);
     }
     for (const std::string& path : scenes) {
+      const auto t_row = Clock::now();
       clpt_scene s[2];
       clpt_renderer r[2];
+      double build_s[2] = {0.0, 0.0};
       for (int all = 0; all < 2; ++all) {
         if (all) setenv("CLPT_ALL_FEATURES", "1", 1);
         else unsetenv("CLPT_ALL_FEATURES");
         s[all] = load(ctx, path);
         r[all] = renderer(ctx, s[all], int32_t(dev), 256, 256, 16);
+        clpt_render_stats st{};
+        if (clpt_renderer_get_stats(r[all], &st) == CLPT_OK) build_s[all] = st.kernel_build_seconds;
       }
       unsetenv("CLPT_ALL_FEATURES");
       const std::vector<double> rate = best_rates(r, 2, 256, 256, 5, 0.5 * o.seconds);
@@ -789,9 +796,11 @@ int main(int argc, char** argv) {
         clpt_renderer_release(r[all]);
         clpt_scene_release(s[all]);
       }
+      const double wall = since(t_row);
       const std::string name = scene_label(path, false);
-      std::printf("| %s | specialised | %.3f | %.2f |\n", name.c_str(), rate[0] / 1e6, rate[0] / rate[1]);
-      std::printf("| %s | all features | %.3f | 1.00 |\n", name.c_str(), rate[1] / 1e6);
+      std::printf("| %s | specialised | %.3f | %.2f | %.2f | %.1f |\n", name.c_str(), rate[0] / 1e6,
+                  rate[0] / rate[1], build_s[0], wall);
+      std::printf("| %s | all features | %.3f | 1.00 | %.2f | |\n", name.c_str(), rate[1] / 1e6, build_s[1]);
       std::fflush(stdout);
     }
   }
