@@ -200,11 +200,17 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   }
   work_group_[0] = wg[0];
   work_group_[1] = wg[1];
+  if (config_.wavefront >= 0) {
+    wavefront_ = config_.wavefront != 0;
+  } else {
+    const char* v = env_choice("CLPT_PT_WAVEFRONT", {"0", "1"});
+    wavefront_ = v && v[0] == '1';
+  }
 }
 
 void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
-  const std::string source = sources_->preprocess("integrator.cl");
+  const std::string source = sources_->preprocess(wavefront_ ? "wavefront.cl" : "integrator.cl");
   const std::string options =
       build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_);
   ProgramBuildInfo info;
@@ -213,10 +219,25 @@ void Renderer::build_kernel(uint32_t features) {
   cl_kernel kernel = clCreateKernel(program, "render", &err);
   if (err != CL_SUCCESS) clReleaseProgram(program);
   check_cl(err, "clCreateKernel", "creating kernel 'render'");
+  cl_kernel wf[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
+  if (wavefront_) {
+    static const char* const names[5] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate"};
+    for (int k = 0; k < 5 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
+    if (err != CL_SUCCESS) {
+      for (cl_kernel w : wf)
+        if (w) clReleaseKernel(w);
+      clReleaseKernel(kernel);
+      clReleaseProgram(program);
+      check_cl(err, "clCreateKernel", "creating the wavefront kernels");
+    }
+  }
   if (kernel_) clReleaseKernel(kernel_);
+  for (cl_kernel& w : wf_kernels_)
+    if (w) clReleaseKernel(w), w = nullptr;
   if (program_) clReleaseProgram(program_);
   program_ = program;
   kernel_ = kernel;
+  for (int k = 0; k < 5; ++k) wf_kernels_[k] = wf[k];
   features_ = features;
   stats_.build_options = options;
   stats_.kernel_build_seconds = info.seconds;
@@ -225,6 +246,8 @@ void Renderer::build_kernel(uint32_t features) {
 
 Renderer::~Renderer() {
   if (queue_) clFinish(queue_->queue());
+  for (cl_kernel w : wf_kernels_)
+    if (w) clReleaseKernel(w);
   if (kernel_) clReleaseKernel(kernel_);
   if (program_) clReleaseProgram(program_);
 }
@@ -258,6 +281,10 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
   check_cl(clEnqueueWriteBuffer(q, params_buf_.get(), CL_TRUE, 0, sizeof(RenderParams), &params_, 0,
                                 nullptr, nullptr),
            "clEnqueueWriteBuffer", "writing render parameters");
+  if (wavefront_) {
+    launch_wavefront(rows);
+    return;
+  }
   set_kernel_args(kernel_, "render", params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(),
                   normals_.get(), tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(),
                   materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(),
@@ -275,6 +302,124 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
     for (int k = 0; k < 2; ++k) global[k] = (global[k] + local[k] - 1) / local[k] * local[k];
   check_cl(clEnqueueNDRangeKernel(q, kernel_, 2, nullptr, global, fixed ? local : nullptr, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", "launching the render kernel");
+}
+
+namespace {
+// The wavefront's one-dimensional launches: count work-items in groups of kWavefrontGroup.
+constexpr size_t kWavefrontGroup = 64;
+// Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each): 2^20 paths
+// are 384 MiB. CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
+constexpr size_t kWavefrontPaths = size_t(1) << 20;
+constexpr size_t kWavefrontPathBytes = 192;
+constexpr size_t kWavefrontShadowBytes = 48;
+
+void enqueue_1d(cl_command_queue q, cl_kernel k, size_t count, const char* what) {
+  const size_t local = kWavefrontGroup;
+  const size_t global = (count + local - 1) / local * local;
+  check_cl(clEnqueueNDRangeKernel(q, k, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+           "clEnqueueNDRangeKernel", what);
+}
+}  // namespace
+
+void Renderer::launch_wavefront(uint32_t rows) {
+  cl_context ctx = queue_->context();
+  cl_command_queue q = queue_->queue();
+  const size_t n = params_.sample_count;
+  const size_t band_pixels = size_t(config_.width) * rows;
+  size_t cap = kWavefrontPaths;
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_PATHS"); v && *v) {
+    char* end = nullptr;
+    const unsigned long long c = std::strtoull(v, &end, 10);
+    if (!end || *end || c == 0 || c > (1ull << 26))
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
+    cap = size_t(c);
+  }
+  // Whole pixels per chunk (the accumulation adds a pixel's samples in order); at least one.
+  const size_t chunk_pixels = std::min(band_pixels, std::max<size_t>(1, cap / n));
+  const size_t need = chunk_pixels * n;
+  if (need > wf_capacity_) {
+    wf_paths_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, need * kWavefrontPathBytes, nullptr, "wavefront path states");
+    wf_shadows_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, 4 * need * kWavefrontShadowBytes, nullptr, "wavefront shadow rays");
+    for (DeviceBuffer& b : wf_queue_)
+      b = DeviceBuffer(ctx, CL_MEM_READ_WRITE, need * sizeof(uint32_t), nullptr, "wavefront path queue");
+    wf_shadow_queue_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, 4 * need * sizeof(uint32_t), nullptr, "wavefront shadow queue");
+    wf_counts_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, 2 * sizeof(uint32_t), nullptr, "wavefront queue counts");
+    wf_capacity_ = need;
+  }
+  const cl_mem scene[17] = {params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(), normals_.get(),
+                            tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(), materials_.get(),
+                            textures_.get(), texture_levels_.get(), texels_.get(), emitters_.get(),
+                            punctual_.get(), env_texels_.get(), env_cdf_.get()};
+  auto set_scene = [&](cl_kernel k, const char* name) {
+    for (cl_uint a = 0; a < 17; ++a)
+      check_cl(clSetKernelArg(k, a, sizeof(cl_mem), &scene[a]), "clSetKernelArg",
+               std::string("setting argument ") + std::to_string(a) + " of kernel " + name);
+  };
+  auto set = [](cl_kernel k, const char* name, cl_uint a, size_t size, const void* value) {
+    check_cl(clSetKernelArg(k, a, size, value), "clSetKernelArg",
+             std::string("setting argument ") + std::to_string(a) + " of kernel " + name);
+  };
+  cl_kernel generate = wf_kernels_[0], extend = wf_kernels_[1], shade = wf_kernels_[2],
+            shadow = wf_kernels_[3], accumulate = wf_kernels_[4];
+  set_scene(generate, "wf_generate");
+  set_scene(extend, "wf_extend");
+  set_scene(shade, "wf_shade");
+  set_scene(shadow, "wf_shadow");
+  set_scene(accumulate, "wf_accumulate");
+  const cl_mem paths = wf_paths_.get(), shadows = wf_shadows_.get(), squeue = wf_shadow_queue_.get(),
+               counts = wf_counts_.get(), film_sum = film_sum_.get(), film_count = film_count_.get(),
+               nonfinite = nonfinite_.get();
+  set(shadow, "wf_shadow", 17, sizeof(cl_mem), &paths);
+  set(shadow, "wf_shadow", 18, sizeof(cl_mem), &shadows);
+  set(shadow, "wf_shadow", 19, sizeof(cl_mem), &squeue);
+  set(accumulate, "wf_accumulate", 17, sizeof(cl_mem), &paths);
+  set(accumulate, "wf_accumulate", 20, sizeof(cl_mem), &film_sum);
+  set(accumulate, "wf_accumulate", 21, sizeof(cl_mem), &film_count);
+  set(accumulate, "wf_accumulate", 22, sizeof(cl_mem), &nonfinite);
+  for (size_t begin = 0; begin < band_pixels; begin += chunk_pixels) {
+    const cl_uint pixel_begin = cl_uint(begin);
+    const cl_uint pixels = cl_uint(std::min(chunk_pixels, band_pixels - begin));
+    cl_uint count = cl_uint(pixels * n);
+    int in = 0;
+    cl_mem queue_in = wf_queue_[0].get();
+    set(generate, "wf_generate", 17, sizeof(cl_mem), &paths);
+    set(generate, "wf_generate", 18, sizeof(cl_mem), &queue_in);
+    set(generate, "wf_generate", 19, sizeof(cl_uint), &pixel_begin);
+    set(generate, "wf_generate", 20, sizeof(cl_uint), &count);
+    enqueue_1d(q, generate, count, "launching wf_generate");
+    // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
+    while (count > 0) {
+      queue_in = wf_queue_[in].get();
+      cl_mem queue_out = wf_queue_[1 - in].get();
+      static const cl_uint zero2[2] = {0, 0};
+      check_cl(clEnqueueWriteBuffer(q, counts, CL_FALSE, 0, sizeof(zero2), zero2, 0, nullptr, nullptr),
+               "clEnqueueWriteBuffer", "clearing the wavefront queue counts");
+      set(extend, "wf_extend", 17, sizeof(cl_mem), &paths);
+      set(extend, "wf_extend", 18, sizeof(cl_mem), &queue_in);
+      set(extend, "wf_extend", 19, sizeof(cl_uint), &count);
+      enqueue_1d(q, extend, count, "launching wf_extend");
+      set(shade, "wf_shade", 17, sizeof(cl_mem), &paths);
+      set(shade, "wf_shade", 18, sizeof(cl_mem), &queue_in);
+      set(shade, "wf_shade", 19, sizeof(cl_uint), &count);
+      set(shade, "wf_shade", 20, sizeof(cl_mem), &queue_out);
+      set(shade, "wf_shade", 21, sizeof(cl_mem), &shadows);
+      set(shade, "wf_shade", 22, sizeof(cl_mem), &squeue);
+      set(shade, "wf_shade", 23, sizeof(cl_mem), &counts);
+      enqueue_1d(q, shade, count, "launching wf_shade");
+      cl_uint c[2] = {0, 0};
+      check_cl(clEnqueueReadBuffer(q, counts, CL_TRUE, 0, sizeof(c), c, 0, nullptr, nullptr),
+               "clEnqueueReadBuffer", "reading the wavefront queue counts");
+      if (c[1] > 0) {
+        set(shadow, "wf_shadow", 20, sizeof(cl_uint), &c[1]);
+        enqueue_1d(q, shadow, c[1], "launching wf_shadow");
+      }
+      count = c[0];
+      in = 1 - in;
+    }
+    set(accumulate, "wf_accumulate", 18, sizeof(cl_uint), &pixel_begin);
+    set(accumulate, "wf_accumulate", 19, sizeof(cl_uint), &pixels);
+    enqueue_1d(q, accumulate, pixels, "launching wf_accumulate");
+  }
 }
 
 bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {

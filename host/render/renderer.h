@@ -35,6 +35,9 @@ struct RendererConfig {
   // The render kernel's work-group shape (pixels × rows); {0, 0}: env CLPT_PT_WORKGROUP=WxH (or
   // =driver, the driver's choice) if set, else 8×8 on GPUs and 64×1 on CPUs (renderer.cpp).
   uint32_t work_group[2] = {0, 0};
+  // The wavefront path tracer (kernels/wavefront.cl: one kernel per stage, queues between them)
+  // instead of the single kernel of kernels/integrator.cl; -1: env CLPT_PT_WAVEFRONT=1|0, else off.
+  int wavefront = -1;
 };
 
 struct RendererStats {
@@ -110,7 +113,9 @@ class Renderer {
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
   void build_kernel(uint32_t features);  // (re)builds program_ and kernel_ for these features
-  void resolve_kernel_variant(bool gpu);  // stack_ and work_group_ from config and env
+  void resolve_kernel_variant(bool gpu);  // stack_, work_group_, wavefront_ from config and env
+  // launch() for the wavefront kernels: the paths of the band in chunks of at most wf_capacity_.
+  void launch_wavefront(uint32_t rows);
 
   RendererConfig config_;
   std::unique_ptr<DeviceQueue> queue_;
@@ -126,6 +131,13 @@ class Renderer {
   bool wide_bvh_ = false;   // traverses PackedScene::wide_nodes (CLPT_BVH_WIDE): use_wide_bvh
   TravStack stack_ = TravStack::Slot;  // resolved: never Auto
   size_t work_group_[2] = {0, 0};     // {0, 0}: the driver's choice
+  bool wavefront_ = false;
+  // The wavefront kernels (generate, extend, shade, shadow, accumulate) and their buffers: path
+  // states, shadow rays, two path queues, the shadow queue, the queue counts. Allocated at the first
+  // wavefront launch for wf_capacity_ paths.
+  cl_kernel wf_kernels_[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
+  DeviceBuffer wf_paths_, wf_shadows_, wf_queue_[2], wf_shadow_queue_, wf_counts_;
+  size_t wf_capacity_ = 0;
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;

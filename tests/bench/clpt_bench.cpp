@@ -868,7 +868,10 @@ int main(int argc, char** argv) {
                     {"while-while, 4x4 groups", "whilewhile", "4x4", "binary"},
                     {"default (Auto, unset work-group)", "", "", "binary"},
                     {"wide BVH, 8x8 groups", "slot", "8x8", "wide"},
-                    {"wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"}};
+                    {"wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
+                    {"wavefront, while-while", "whilewhile", "wavefront", "binary"},
+                    {"wavefront, t-near stack", "tnear", "wavefront", "binary"},
+                    {"wavefront, wide BVH", "slot", "wavefront", "wide"}};
     constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
@@ -892,13 +895,17 @@ int main(int argc, char** argv) {
                                                                               : s_binary;
         if (*variants[v].stack) setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         else unsetenv("CLPT_TRAV_STACK");
-        if (*variants[v].work_group) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
+        // "wavefront": the wavefront kernels (kernels/wavefront.cl), their own 1D launches.
+        const bool wavefront = std::strcmp(variants[v].work_group, "wavefront") == 0;
+        setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
+        if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
         if (!path.empty() && exists(hdr)) clpt_renderer_set_environment_map(r[v], hdr.c_str());
       }
       unsetenv("CLPT_TRAV_STACK");
       unsetenv("CLPT_PT_WORKGROUP");
+      unsetenv("CLPT_PT_WAVEFRONT");
       const std::vector<double> rate = best_rates(r, kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
       for (int v = 0; v < kVariants; ++v) {

@@ -22,6 +22,7 @@
 #include "core/error.h"
 #include "film/film.h"
 #include "gltf_builder.h"
+#include "png_util.h"
 #include "scene/environment.h"
 #include "scene/pack.h"
 #include "shared/layout.h"
@@ -847,6 +848,98 @@ TEST_F(LightRender, ImportanceAndUniformEnvironmentSamplingAgree) {
                   a.mean[4 * p + 2], std::sqrt(a.var_of_mean[4 * p]), u.mean[4 * p], u.mean[4 * p + 1],
                   u.mean[4 * p + 2], std::sqrt(u.var_of_mean[4 * p]));
   EXPECT_GT(z.tested, 100u);
+  clpt_scene_release(scene);
+}
+
+// The wavefront path tracer (CLPT_PT_WAVEFRONT=1, kernels/wavefront.cl) against the megakernel in
+// a scene with every light type and the material features its stages handle: an environment map,
+// a sun cone, a point light, an emissive quad, a textured floor, an alpha-blended pane (stochastic
+// for camera and shadow rays alike). Same seeds: every pixel agrees up to float rounding.
+TEST_F(LightRender, WavefrontMatchesTheMegakernelWithEveryLight) {
+  const clpt::Environment map = synthetic_map(30.0f);
+  std::vector<float> rgb;
+  for (const clpt_float4& t : map.texels) rgb.insert(rgb.end(), {t.x, t.y, t.z});
+  const std::string exr = out_path("lights_wavefront.exr");
+  write_exr(exr, map.width, map.height, rgb);
+  clpt_test::GltfBuilder b;
+  b.materials.push_back(grey(0.8f, 0.4f, 0.5f));  // 0: glossy sphere
+  clpt_test::GltfMaterial floor = grey(1.0f);       // 1: textured floor
+  floor.base_texture = 0;
+  b.materials.push_back(floor);
+  clpt_test::GltfMaterial lamp = grey(0.0f);        // 2: emitter
+  lamp.emissive[0] = 1.0f, lamp.emissive[1] = 0.75f, lamp.emissive[2] = 0.5f;
+  lamp.emissive_strength = 4.0f;
+  b.materials.push_back(lamp);
+  clpt_test::GltfMaterial pane = grey(0.6f);        // 3: half-transparent pane
+  pane.alpha_mode = "BLEND";
+  pane.base[3] = 0.5f;
+  b.materials.push_back(pane);
+  std::vector<uint8_t> px;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      const uint8_t v = ((x + y) & 1) ? 230 : 40;
+      px.insert(px.end(), {v, uint8_t(255 - v), 128, 255});
+    }
+  b.image_uris.push_back(clpt_test::data_uri("image/png", clpt_test::encode_png8(4, 4, 4, px)));
+  b.textures.push_back({0, -1});
+  b.meshes.push_back(clpt_test::uv_sphere(0, 1, 0, 1.0f, 12, 24, 0));
+  clpt_test::GltfMesh ground = floor_quad(6.0f, 1);
+  ground.uvs = {0, 0, 3, 0, 3, 3, 0, 3};
+  b.meshes.push_back(ground);
+  clpt_test::GltfMesh light;
+  light.material = 2;
+  light.positions = {-2.5f, 3.0f, -1.0f, -1.5f, 3.0f, -1.0f, -1.5f, 3.0f, 0.0f, -2.5f, 3.0f, 0.0f};
+  light.indices = {0, 1, 2, 0, 2, 3};
+  b.meshes.push_back(light);
+  clpt_test::GltfMesh glass;
+  glass.material = 3;
+  glass.positions = {0.8f, 0.0f, 1.5f, 2.4f, 0.0f, 1.5f, 2.4f, 1.8f, 1.5f, 0.8f, 1.8f, 1.5f};
+  glass.indices = {0, 1, 2, 0, 2, 3};
+  b.meshes.push_back(glass);
+  b.sun = true;
+  b.sun_rot_x = -1.0f;
+  b.sun_intensity = 2.0f;
+  b.camera = true;
+  b.cam_pos[1] = 1.2f;
+  b.cam_pos[2] = 6.0f;
+  clpt::ScenePunctualLight point;
+  point.position = glm::vec3(1.5f, 2.0f, 1.0f);
+  point.intensity = glm::vec3(3.0f, 2.0f, 1.0f);
+  clpt_scene scene = make_scene(b, {point});
+  auto render = [&](const char* wavefront) {
+    setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
+    clpt_renderer r = make_renderer(scene, 24, 16, 5, 7);
+    unsetenv("CLPT_PT_WAVEFRONT");
+    EXPECT_EQ(clpt_renderer_set_environment_map(r, exr.c_str()), CLPT_OK);
+    EXPECT_EQ(clpt_renderer_set_sun_angle(r, 2.0f), CLPT_OK);
+    EXPECT_EQ(clpt_renderer_render(r, 16), CLPT_OK) << clpt_renderer_last_error(r);
+    clpt_render_stats st{};
+    EXPECT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
+    for (const char* f : {"CLPT_HAS_SUN", "CLPT_HAS_ENVIRONMENT", "CLPT_HAS_EMISSIVE", "CLPT_HAS_PUNCTUAL",
+                          "CLPT_HAS_TEXTURES", "CLPT_HAS_ALPHA_BLEND"})
+      EXPECT_NE(std::string(st.build_options).find(f), std::string::npos) << f << " not in " << st.build_options;
+    EXPECT_EQ(st.nonfinite_samples, 0u);
+    const Film f = read_film(r);
+    clpt_renderer_release(r);
+    return f;
+  };
+  const Film mega = render("0");
+  const Film wave = render("1");
+  ASSERT_EQ(mega.rgba.size(), wave.rgba.size());
+  size_t bad = 0;
+  double total = 0.0;
+  for (size_t i = 0; i < mega.rgba.size(); ++i) {
+    total += mega.rgba[i];
+    const double d = std::fabs(double(mega.rgba[i]) - wave.rgba[i]);
+    if (d > 1e-4 * std::max(std::fabs(mega.rgba[i]), std::fabs(wave.rgba[i])) + 1e-6) {
+      if (bad < 8) std::printf("value %zu: megakernel %g, wavefront %g\n", i, mega.rgba[i], wave.rgba[i]);
+      ++bad;
+    }
+  }
+  EXPECT_GT(total, 0.0);
+  // A Russian-roulette or lobe choice that rounding tips the other way changes one sample; allow
+  // a few such values in the 24×16×4 of the film, never more.
+  EXPECT_LE(bad, 4u) << "film values that differ beyond rounding";
   clpt_scene_release(scene);
 }
 

@@ -262,6 +262,48 @@ TEST(Renderer, WorkGroupShapeGivesTheSameFilm) {
   EXPECT_THROW(Renderer(s.device, *s.sources, s.scene, s.packed, bad), clpt::Error);
 }
 
+// The wavefront path tracer (kernels/wavefront.cl, one kernel per stage) traces the megakernel's
+// paths: the same sample dimensions and the same radiance terms in the same order, so the films
+// agree up to the rounding of contracted multiply-adds. A lit sun in the closed box queues shadow
+// rays that are all occluded: a shadow stage that failed to clear their contributions would
+// brighten the film. Chunks of a few paths give the same film bit for bit, row bands too.
+TEST(Renderer, WavefrontMatchesTheMegakernel) {
+  REQUIRE_SETUP();
+  TestSetup& s = setup();
+  constexpr uint32_t kSpp = 4;
+  const std::atomic<bool> kNeverCancel{false};
+  auto render = [&](int wavefront, bool banded) {
+    clpt::RendererConfig c = config(2, CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_SUN);
+    c.wavefront = wavefront;
+    if (banded) {
+      c.samples_per_launch = 0;
+      c.target_launch_seconds = 1e-9;  // one row a launch after the first pass
+    }
+    Renderer r(s.device, *s.sources, s.scene, s.packed, c);
+    r.set_sun(glm::vec3(0.3f, 1.0f, 0.2f), glm::vec3(5.0f));
+    EXPECT_TRUE(r.render(kSpp, kNeverCancel));
+    EXPECT_EQ(r.stats().nonfinite_samples, 0u);
+    return read(r);
+  };
+  const Film mega = render(0, false);
+  const Film wave = render(1, false);
+  expect_same_samples(mega, wave, kSpp);
+  double sum_mega = 0.0, sum_wave = 0.0;
+  for (size_t i = 0; i < mega.sums.size(); ++i) sum_mega += mega.sums[i], sum_wave += wave.sums[i];
+  EXPECT_GT(sum_mega, 0.0);
+  EXPECT_NEAR(sum_wave / sum_mega, 1.0, 1e-4);
+  setenv("CLPT_PT_WAVEFRONT_PATHS", "7", 1);  // chunks of 3 pixels at 2 spp a launch
+  const Film chunked = render(1, false);
+  const Film chunked_bands = render(1, true);
+  setenv("CLPT_PT_WAVEFRONT_PATHS", "0", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_PT_WAVEFRONT_PATHS");
+  EXPECT_EQ(0, std::memcmp(wave.sums.data(), chunked.sums.data(), wave.sums.size() * sizeof(float)));
+  EXPECT_EQ(wave.counts, chunked.counts);
+  // Adaptive launches group the samples differently (1 spp a launch at first): equal up to rounding.
+  expect_same_samples(wave, chunked_bands, kSpp);
+}
+
 TEST(MultiDevice, MergedFilmEqualsOneDeviceFilm) {
   REQUIRE_SETUP();
   auto m = make_multi(0);  // adaptive, guided batches

@@ -1,0 +1,481 @@
+/* kernels/wavefront.cl — the path tracer of integrator.cl split into kernels that each do one
+ * stage for a whole wave of paths (Laine, Karras & Aila 2013, "Megakernels considered harmful"):
+ *
+ *   wf_generate    camera rays for the wave's paths (pixel-major: path p is sample p % n of the
+ *                  chunk's pixel p / n), every path in the first queue;
+ *   wf_extend      the closest hit of each queued path's ray;
+ *   wf_shade       emission, next-event estimation (one shadow ray per light type, queued with its
+ *                  contribution), BSDF sampling and Russian roulette; survivors go to the next queue;
+ *   wf_shadow      each queued shadow ray: an occluded one's contribution is cleared;
+ *   wf_accumulate  each pixel's paths, in sample order, into the film.
+ *
+ * The host (host/render/renderer.cpp, CLPT_PT_WAVEFRONT) runs extend, shade and shadow once per
+ * bounce with launches sized by the queue counts, so no work-item waits for another's longer path.
+ * Every path draws the same sample dimensions in the same order as trace_path and adds the same
+ * terms to its radiance in the same order: the film equals the megakernel's up to the rounding of
+ * contracted multiply-adds (tests/unit/test_multi_device.cpp). A shadow ray's contribution is added
+ * when the path is next shaded, or at accumulation if the path ended, which is the order in which
+ * trace_path adds it. This file repeats the per-vertex body of trace_path (integrator.cl) stage by
+ * stage; it is an opt-in variant while it is measured against the megakernel. */
+#include "integrator.cl"
+
+/* One path's state between stages (12 × 16 bytes). */
+typedef struct WfPath {
+  float4 origin;     /* xyz: the ray's origin; w: prev_bsdf_pdf */
+  float4 direction;  /* xyz: the ray's direction; w: the ray cone's width at the origin */
+  float4 throughput; /* xyz; w: alpha */
+  float4 radiance;   /* xyz; w: the ray cone's spread */
+  float4 hit;        /* t, u, v, triangle (as float bits; CLPT_INVALID_INDEX: the ray escaped) */
+  uint4 sampler0;    /* Sampler key, index, dimension, independent */
+  uint4 sampler1;    /* Sampler shuffled, pair_seed; the vertex's shadow-ray seeds (sun, light) */
+  uint4 misc;        /* depth, -, -, - */
+  float4 pending[4]; /* next-event contributions waiting for their shadow rays: sun, environment,
+                      * punctual, emissive (0 where none or occluded) */
+} WfPath;
+
+/* One shadow ray: slot 4p + k belongs to path p's pending[k]. */
+typedef struct WfShadow {
+  float4 origin;    /* xyz; w: tmax */
+  float4 direction; /* xyz; w: the hit filter's seed (as float bits) */
+  float4 cone;      /* width, spread (the ray cone at the shading point), -, - */
+} WfShadow;
+
+#define WF_SCENE_PARAMS                                                                            \
+  __constant const RenderParams *params, __global const ClptNode *nodes,                           \
+      __global const TriangleGeom *tris, __global const TriangleShade *shade,                      \
+      __global const uint *normals, __global const uint *tangents, __global const float2 *uv0,     \
+      __global const float2 *uv1, __global const uint2 *colors, __global const Material *materials, \
+      __global const Texture *textures, __global const TextureLevel *texture_levels,               \
+      __global const uint *texels, __global const EmissiveTriangle *emitters,                      \
+      __global const PunctualLight *punctual, __global const float4 *env_texels,                   \
+      __global const float *env_cdf
+
+#define WF_SCENE_SETUP                                                                             \
+  SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials,  \
+                                     textures, texture_levels, texels);                            \
+  Lights lights;                                                                                   \
+  lights.emitters = emitters;                                                                      \
+  lights.punctual = punctual;                                                                      \
+  lights.env = env_light(params, env_texels, env_cdf);                                             \
+  (void)scene;                                                                                     \
+  (void)lights
+
+Sampler wf_load_sampler(__global const WfPath* p) {
+  Sampler s;
+  const uint4 a = p->sampler0, b = p->sampler1;
+  s.key = a.x;
+  s.index = a.y;
+  s.dimension = a.z;
+  s.independent = a.w;
+  s.shuffled = b.x;
+  s.pair_seed = b.y;
+  return s;
+}
+
+void wf_store_sampler(__global WfPath* p, const Sampler* s, uint seed_sun, uint seed_light) {
+  p->sampler0 = (uint4)(s->key, s->index, s->dimension, s->independent);
+  p->sampler1 = (uint4)(s->shuffled, s->pair_seed, seed_sun, seed_light);
+}
+
+/* The chunk's path p: pixel (band pixel pixel_begin + p / sample_count), sample p % sample_count. */
+__kernel void wf_generate(WF_SCENE_PARAMS, __global WfPath* paths, __global uint* queue,
+                          uint pixel_begin, uint path_count) {
+  const uint p = (uint)get_global_id(0);
+  if (p >= path_count) return;
+  WF_SCENE_SETUP;
+  const uint band_pixel = pixel_begin + p / params->sample_count;
+  const uint px = band_pixel % params->width;
+  const uint py = params->row_begin + band_pixel / params->width;
+  Sampler smp = sampler_start(params->seed, py * params->width + px,
+                              params->sample_begin + p % params->sample_count, params->flags);
+  float jx = sampler_next(&smp);
+  float jy = sampler_next(&smp);
+  float2 u_lens = (float2)(0.0f);
+  if (camera_has_lens(&params->camera)) u_lens = sampler_next_2d(&smp);
+  else sampler_skip_2d(&smp);
+  Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
+  RayCone cone = camera_cone(&params->camera, params->height);
+  __global WfPath* path = paths + p;
+  path->origin = (float4)(ray.origin, 0.0f);
+  path->direction = (float4)(ray.direction, cone.width);
+  path->throughput = (float4)(1.0f, 1.0f, 1.0f, 0.0f);
+  path->radiance = (float4)(0.0f, 0.0f, 0.0f, cone.spread);
+  wf_store_sampler(path, &smp, 0u, 0u);
+  path->misc = (uint4)(0u);
+  for (int k = 0; k < 4; ++k) path->pending[k] = (float4)(0.0f);
+  queue[p] = p;
+}
+
+/* The closest hit of each queued path (its vertex's hit-filter seeds drawn first, as trace_path). */
+__kernel void wf_extend(WF_SCENE_PARAMS, __global WfPath* paths, __global const uint* queue,
+                        uint count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  __global WfPath* path = paths + queue[i];
+  Ray ray;
+  ray.origin = xyz(path->origin);
+  ray.direction = xyz(path->direction);
+  ray.tmin = 0.0f;
+  ray.tmax = INFINITY;
+  uint seed_sun = 0u, seed_light = 0u;
+  Hit hit;
+#ifdef CLPT_HIT_FILTER
+  Sampler smp = wf_load_sampler(path);
+  HitFilter filter;
+  filter.scene = &scene;
+#ifdef CLPT_HAS_ALPHA_BLEND
+  const uint seed_hit = (uint)(sampler_next(&smp) * 16777216.0f);
+  seed_sun = (uint)(sampler_next(&smp) * 16777216.0f);
+  seed_light = (uint)(sampler_next(&smp) * 16777216.0f);
+#else
+  sampler_skip(&smp, 3u);
+  const uint seed_hit = 0u;
+#endif
+  filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
+  filter.cone.width = path->direction.w;
+  filter.cone.spread = path->radiance.w;
+  wf_store_sampler(path, &smp, seed_sun, seed_light);
+#endif
+  (void)seed_sun;
+  (void)seed_light;
+  if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) hit.triangle = CLPT_INVALID_INDEX;
+  path->hit = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
+}
+
+/* A shadow ray queued for path slot `slot` with contribution c (added if the ray is unoccluded). */
+void wf_queue_shadow(__global WfPath* path, __global WfShadow* shadows, __global uint* shadow_queue,
+                     __global uint* counts, uint slot, const Ray* r, uint seed, RayCone cone,
+                     float3 c) {
+  path->pending[slot & 3u] = (float4)(c, 0.0f);
+  __global WfShadow* s = shadows + slot;
+  s->origin = (float4)(r->origin, r->tmax);
+  s->direction = (float4)(r->direction, as_float(seed));
+  s->cone = (float4)(cone.width, cone.spread, 0.0f, 0.0f);
+  shadow_queue[atomic_inc(counts + 1)] = slot;
+}
+
+/* counts[0]: paths queued for the next bounce (queue_out); counts[1]: shadow rays queued. */
+__kernel void wf_shade(WF_SCENE_PARAMS, __global WfPath* paths, __global const uint* queue_in,
+                       uint count, __global uint* queue_out, __global WfShadow* shadows,
+                       __global uint* shadow_queue, __global uint* counts) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  (void)emitters;
+  const uint pid = queue_in[i];
+  __global WfPath* path = paths + pid;
+  const float4 o4 = path->origin, d4 = path->direction, t4 = path->throughput, r4 = path->radiance;
+  Ray ray;
+  ray.origin = xyz(o4);
+  ray.direction = xyz(d4);
+  ray.tmin = 0.0f;
+  ray.tmax = INFINITY;
+  float prev_bsdf_pdf = o4.w;
+  RayCone cone;
+  cone.width = d4.w;
+  cone.spread = r4.w;
+  float3 throughput = xyz(t4);
+  float alpha = t4.w;
+  /* The previous vertex's unoccluded next-event terms, in trace_path's order. */
+  float3 radiance = xyz(r4);
+  for (int k = 0; k < 4; ++k) {
+    radiance += xyz(path->pending[k]);
+    path->pending[k] = (float4)(0.0f);
+  }
+  const uint depth = path->misc.x;
+  Sampler smp = wf_load_sampler(path);
+  const uint seed_sun = path->sampler1.z, seed_light = path->sampler1.w;
+  (void)seed_sun;
+  (void)seed_light;
+  const float4 h4 = path->hit;
+  Hit hit;
+  hit.t = h4.x;
+  hit.u = h4.y;
+  hit.v = h4.z;
+  hit.triangle = as_uint(h4.w);
+  bool alive = false;
+  const uint slot0 = 4u * pid;
+  (void)slot0;
+
+  do {
+    if (hit.triangle == CLPT_INVALID_INDEX) {
+      if (depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
+        radiance += throughput * escaped_radiance(params, &lights, ray.direction, prev_bsdf_pdf);
+      break;
+    }
+    if (depth == 0) alpha = 1.0f;
+
+    const float cone_w = cone.width + cone.spread * hit.t;
+    SurfaceHit sh = surface_at(&scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
+    Material mat = scene.materials[sh.material];
+    material_evaluate(&scene, &sh, &mat);
+    float3 wo = -ray.direction;
+
+#ifdef CLPT_HAS_EMISSIVE
+    if (mat.flags & CLPT_MATERIAL_EMISSIVE) {
+      float3 le = emitted_radiance(&mat, sh.geometric_normal, wo);
+      float weight = 1.0f;
+      if (prev_bsdf_pdf > 0.0f) {
+        float cos_l = fabs(dot(sh.geometric_normal, wo));
+        float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
+                                                   ray.origin, hit.t, cos_l);
+        weight = mis_power(prev_bsdf_pdf, pdf_light);
+      }
+      radiance += throughput * le * weight;
+    }
+#endif
+    if (depth >= params->max_depth) break;
+
+    float3 ng = sh.geometric_normal;
+    float3 ns = sh.shading_normal;
+    if (dot(ng, wo) < 0.0f) {
+      ng = -ng;
+      ns = -ns;
+    }
+    if (dot(ns, wo) <= 0.0f) ns = ng;
+    RayCone here;
+    here.width = cone_w;
+    here.spread = cone.spread;
+    (void)here;
+
+#ifdef CLPT_HAS_SUN
+    const float2 u_sun = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_sun = (float2)(0.0f);
+#endif
+#ifdef CLPT_HAS_ENVIRONMENT
+    const float2 u_env = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_env = (float2)(0.0f);
+#endif
+#if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
+    const float2 u_picks = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_picks = (float2)(0.0f);
+#endif
+    const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
+    const float u_env0 = u_env.x, u_env1 = u_env.y;
+    const float u_punctual = u_picks.x;
+    (void)u_sun0;
+    (void)u_sun1;
+    (void)u_env0;
+    (void)u_env1;
+    (void)u_punctual;
+
+#ifdef CLPT_HAS_SUN
+    {
+      const float omc = params->sun_one_minus_cos;
+      const float3 axis = xyz(params->sun_direction);
+      float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
+      if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
+        float pdf_bsdf;
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+        if (max_component(f_cos) > 0.0f) {
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
+          float3 c;
+          if (omc > 0.0f) {
+            const float pdf_light = sun_cone_pdf(omc);
+            c = throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
+                (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+          } else {
+            c = throughput * f_cos * xyz(params->sun_radiance);
+          }
+          wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 0u, &shadow,
+                          hash_u32(seed_sun + 0x2545f491u), here, c);
+        }
+      }
+    }
+#endif
+
+#ifdef CLPT_HAS_ENVIRONMENT
+    {
+      float3 wi, le;
+      float pdf_light;
+      if (lights.env.width > 0u &&
+          env_sample(&lights.env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
+          max_component(le) > 0.0f) {
+        float pdf_bsdf;
+        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+        if (max_component(f_cos) > 0.0f) {
+          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
+          wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 1u, &shadow,
+                          hash_u32(seed_sun + 0x68bc21ebu), here,
+                          throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light));
+        }
+      }
+    }
+#endif
+
+#ifdef CLPT_HAS_PUNCTUAL
+    if (params->punctual_count > 0u) {
+      PunctualSample ps;
+      if (sample_punctual(lights.punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
+        const float3 to_light = ps.position - sh.position;
+        const float3 wi = normalize(to_light);
+        if (dot(ng, wi) > 0.0f) {
+          float pdf_bsdf;
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+          if (max_component(f_cos) > 0.0f) {
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
+            shadow.direction = ps.position - shadow.origin;
+            wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 2u, &shadow,
+                            hash_u32(seed_light + 0x5bd1e995u), here, throughput * f_cos * ps.radiance);
+          }
+        }
+      }
+    }
+#endif
+
+    const float u_pick = u_picks.y;
+#ifdef CLPT_HAS_EMISSIVE
+    const float2 u_em = sampler_next_2d(&smp);
+#else
+    sampler_skip_2d(&smp);
+    const float2 u_em = (float2)(0.0f);
+#endif
+    const float u_em0 = u_em.x;
+    const float u_em1 = u_em.y;
+    (void)u_pick;
+    (void)u_em0;
+    (void)u_em1;
+#ifdef CLPT_HAS_EMISSIVE
+    if (params->emissive_count > 0u) {
+      LightSample ls;
+      if (sample_emissive(emitters, params->emissive_count, tris, scene.shade, scene.materials,
+                          params->emissive_total_power, sh.position, u_pick, u_em0, u_em1, &ls) &&
+          max_component(ls.radiance) > 0.0f) {
+        float3 to_light = ls.position - sh.position;
+        float dist2 = dot(to_light, to_light);
+        float dist = sqrt(dist2);
+        float3 wi = to_light / dist;
+#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
+        {
+          const float light_w = here.width + here.spread * dist;
+#ifdef CLPT_HAS_TEXTURES
+          __global const Material* lm = scene.materials + scene.shade[ls.triangle].material;
+          const TextureRef er = lm->emissive_texture;
+          if (er.texture != CLPT_INVALID_INDEX) {
+            const SurfaceHit lh = surface_at(&scene, ls.triangle, ls.u, ls.v, wi, light_w);
+            ls.radiance *= xyz(surface_texture(&scene, &lh, &er, true));
+          }
+#endif
+#ifdef CLPT_HAS_ALPHA
+          ls.radiance *= material_coverage(&scene, ls.triangle, ls.u, ls.v, wi, light_w);
+#endif
+        }
+#endif
+        float cos_l = fabs(dot(ls.normal, wi));
+        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
+          float pdf_bsdf;
+          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
+          if (max_component(f_cos) > 0.0f) {
+            float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
+                                                        ls.position_error);
+            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
+            shadow.direction = light_point - shadow.origin;
+            float pdf_light = ls.pdf_area * dist2 / cos_l;
+            wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 3u, &shadow,
+                            hash_u32(seed_light + 0x1b873593u), here,
+                            throughput * f_cos * ls.radiance * (mis_power(pdf_light, pdf_bsdf) / pdf_light));
+          }
+        }
+      }
+    }
+#endif
+
+    const float2 u_lobe_rr = sampler_next_2d(&smp);
+    const float2 u_dir = sampler_next_2d(&smp);
+    BsdfSample bs;
+    if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe_rr.x, u_dir.x, u_dir.y, &bs)) break;
+    if (dot(bs.wi, ng) <= 0.0f) break;
+    throughput *= bs.weight;
+    prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
+    cone.width = cone_w;
+    cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
+    if (depth >= 2u) {
+      float survive = fmin(max_component(throughput), 0.95f);
+      if (!(u_lobe_rr.y < survive)) break;
+      throughput /= survive;
+    }
+    ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
+    alive = true;
+  } while (false);
+
+  path->radiance = (float4)(radiance, cone.spread);
+  path->throughput = (float4)(throughput, alpha);
+  if (alive) {
+    path->origin = (float4)(ray.origin, prev_bsdf_pdf);
+    path->direction = (float4)(ray.direction, cone.width);
+    path->misc.x = depth + 1u;
+    wf_store_sampler(path, &smp, seed_sun, seed_light);
+    queue_out[atomic_inc(counts)] = pid;
+  }
+}
+
+/* Each queued shadow ray: an occluded one clears its path's pending contribution. */
+__kernel void wf_shadow(WF_SCENE_PARAMS, __global WfPath* paths, __global const WfShadow* shadows,
+                        __global const uint* shadow_queue, uint count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  const uint slot = shadow_queue[i];
+  __global const WfShadow* s = shadows + slot;
+  const float4 o4 = s->origin, d4 = s->direction, c4 = s->cone;
+  Ray r;
+  r.origin = xyz(o4);
+  r.direction = xyz(d4);
+  r.tmin = 0.0f;
+  r.tmax = o4.w;
+#ifdef CLPT_HIT_FILTER
+  HitFilter filter;
+  filter.scene = &scene;
+  filter.seed = as_uint(d4.w);
+  filter.cone.width = c4.x;
+  filter.cone.spread = c4.y;
+#else
+  (void)c4;
+#endif
+  if (intersect_any(nodes, tris, &r CLPT_TRACE_FILTER)) paths[slot >> 2].pending[slot & 3u] = (float4)(0.0f);
+}
+
+/* The chunk's pixels: each one's sample_count paths, in sample order, into the film. */
+__kernel void wf_accumulate(WF_SCENE_PARAMS, __global const WfPath* paths, uint pixel_begin,
+                            uint pixel_count, __global float4* film_sum, __global uint* film_count,
+                            __global uint* nonfinite_count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= pixel_count) return;
+  (void)nodes;
+  (void)tris;
+  (void)shade;
+  (void)normals;
+  (void)tangents;
+  (void)uv0;
+  (void)uv1;
+  (void)colors;
+  (void)materials;
+  (void)textures;
+  (void)texture_levels;
+  (void)texels;
+  (void)emitters;
+  (void)punctual;
+  (void)env_texels;
+  (void)env_cdf;
+  const uint n = params->sample_count;
+  float4 sum = (float4)(0.0f);
+  uint nonfinite = 0u;
+  for (uint s = 0; s < n; ++s) {
+    __global const WfPath* path = paths + i * n + s;
+    float3 radiance = xyz(path->radiance);
+    for (int k = 0; k < 4; ++k) radiance += xyz(path->pending[k]);
+    sum += finite_sample((float4)(radiance, path->throughput.w), &nonfinite);
+  }
+  const uint band_pixel = pixel_begin + i;
+  const uint pixel = (params->row_begin + band_pixel / params->width) * params->width + band_pixel % params->width;
+  film_sum[pixel] += sum;
+  film_count[pixel] += n;
+  if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
+}
