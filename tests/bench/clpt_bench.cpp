@@ -552,23 +552,40 @@ int main(int argc, char** argv) {
   const std::string grid = o.shared + "/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf";
 
   if (want("build")) {
-    section("Kernel build (Cornell box program)");
+    section("Kernel build: cold (empty clpt cache) and from clpt's binary cache");
     // PoCL compiles machine code lazily at the first launch of a work-group size, so the first
     // launch (1 sample at 64x64) is timed too: build + first launch is what a user waits for.
-    std::printf("| case | build s | from cache | first launch s |\n|---|---:|---|---:|\n");
-    clpt_scene s = load(ctx, "");
-    for (int k = 0; k < 2; ++k) {
-      clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
-      clpt_render_stats st;
-      clpt_renderer_get_stats(r, &st);
-      auto t0 = Clock::now();
-      clpt_renderer_render(r, 1);
-      double first = since(t0);
-      std::printf("| %s | %.3f | %s | %.3f |\n", k == 0 ? "cold (empty clpt cache)" : "cached",
-                  st.kernel_build_seconds, st.kernel_from_cache ? "yes" : "no", first);
-      clpt_renderer_release(r);
+    // NVIDIA's driver keeps its own cache of compiled programs (~/.nv/ComputeCache): a truly cold
+    // build there needs CUDA_CACHE_DISABLE=1 (tests/gpu/run.sh section "compile" sets it).
+    std::printf("(CUDA_CACHE_DISABLE=%s)\n\n", std::getenv("CUDA_CACHE_DISABLE") ? std::getenv("CUDA_CACHE_DISABLE") : "unset");
+    std::printf("| scene | kernel | case | build s | from cache | first launch s |\n|---|---|---|---:|---|---:|\n");
+    std::vector<std::string> scenes = {""};
+    if (exists(helmet)) scenes.push_back(helmet);
+    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
+    for (const std::string& path : scenes) {
+      clpt_scene s = load(ctx, path);
+      const bool lit = !path.empty() && exists(hdr);
+      for (const char* wavefront : {"0", "1"}) {
+        setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
+        for (int k = 0; k < 2; ++k) {
+          clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
+          // The map adds the environment feature: the kernel is built again, and that build counts.
+          if (lit) clpt_renderer_set_environment_map(r, hdr.c_str());
+          clpt_render_stats st;
+          clpt_renderer_get_stats(r, &st);
+          auto t0 = Clock::now();
+          clpt_renderer_render(r, 1);
+          double first = since(t0);
+          std::printf("| %s | %s | %s | %.3f | %s | %.3f |\n", scene_label(path, lit).c_str(),
+                      wavefront[0] == '1' ? "wavefront" : "megakernel", k == 0 ? "cold" : "cached",
+                      st.kernel_build_seconds, st.kernel_from_cache ? "yes" : "no", first);
+          std::fflush(stdout);
+          clpt_renderer_release(r);
+        }
+      }
+      unsetenv("CLPT_PT_WAVEFRONT");
+      clpt_scene_release(s);
     }
-    clpt_scene_release(s);
   }
 
   if (want("spp")) {

@@ -27,8 +27,10 @@
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
 #   leaf    clpt_trace_bench --leaf 1|2|4|8 on NVIDIA: the BVH's leaf size, four variants
 #   widek   clpt_trace_bench --wide-children 8|4 --work on NVIDIA: the wide BVH's node width
-#   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide)
-#           and work-group shapes, 1080p
+#   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide),
+#           work-group shapes and the wavefront kernels, 1080p (CLPT_GPU_STACK_TIMEOUT, default 420 s)
+#   compile clpt_bench --only build on NVIDIA with the driver's own cache off (CUDA_CACHE_DISABLE=1):
+#           cold and cached kernel builds of the megakernel and the wavefront kernels
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
 #   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
@@ -94,11 +96,11 @@ fi
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   timeout "${CLPT_GPU_BENCH_TIMEOUT:-240}" "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} > "$out/logs/bench-$dev.md" 2>&1
-  note ""; note "### clpt_bench --device $dev (exit $?)"; cat "$out/logs/bench-$dev.md" >> "$summary"
+  rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
     "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
-  note ""; note "### clpt_trace_bench --device $dev (exit $?)"; cat "$out/logs/trace-$dev.md" >> "$summary"
+  rc_=$?; note ""; note "### clpt_trace_bench --device $dev (exit $rc_)"; cat "$out/logs/trace-$dev.md" >> "$summary"
   "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
     --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
@@ -109,14 +111,19 @@ if want pt; then
 for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
   CLPT_BVH=$bvh timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt \
     > "$out/logs/bench-pt-$bvh.md" 2>&1
-  note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $?)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
+  rc_=$?; note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $rc_)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
 done
 fi
 # The path tracer's traversal stack (issue #3), NVIDIA only.
+if want compile; then
+  CUDA_CACHE_DISABLE=1 timeout 300 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --only build \
+    > "$out/logs/bench-compile.md" 2>&1
+  rc_=$?; note ""; note "### CUDA_CACHE_DISABLE=1 clpt_bench --device nvidia --only build (exit $rc_)"; cat "$out/logs/bench-compile.md" >> "$summary"
+fi
 if want stack; then
-  timeout 300 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
+  timeout "${CLPT_GPU_STACK_TIMEOUT:-420}" "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
     > "$out/logs/bench-stack.md" 2>&1
-  note ""; note "### clpt_bench --device nvidia --only stack (exit $?)"; cat "$out/logs/bench-stack.md" >> "$summary"
+  rc_=$?; note ""; note "### clpt_bench --device nvidia --only stack (exit $rc_)"; cat "$out/logs/bench-stack.md" >> "$summary"
 fi
 # The peer on the same card (issue #3): Mitsuba 3 cuda_ad_rgb and clpt, 1920x1080, max depth 65.
 if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
@@ -140,7 +147,7 @@ if want variants; then
   timeout 240 "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all --reps 3 "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
     "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
-  note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $?)"; cat "$out/logs/variants.md" >> "$summary"
+  rc_=$?; note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $rc_)"; cat "$out/logs/variants.md" >> "$summary"
 fi
 # BVH leaf size (issue #3): the binary build's leaves split down to 1, 2, 4 (default), 8 triangles.
 if want leaf; then
@@ -149,7 +156,7 @@ if want leaf; then
     timeout 120 "$build/tests/bench/clpt_trace_bench" --device nvidia --leaf $n --reps 3 \
       --variants base,persistent_tnear,whilewhile,wide "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/leaf-$n.md" 2>&1
-    note ""; note "--leaf $n (exit $?):"; grep -E '^\| (Damaged|base|persistent|whilewhile|wide)' "$out/logs/leaf-$n.md" >> "$summary"
+    rc_=$?; note ""; note "--leaf $n (exit $rc_):"; grep -E '^\| (Damaged|base|persistent|whilewhile|wide)' "$out/logs/leaf-$n.md" >> "$summary"
   done
 fi
 # The wide BVH's node width (issue #3): at most 8 (default) or 4 children a node, the wide traversal
@@ -160,7 +167,7 @@ if want widek; then
     timeout 150 "$build/tests/bench/clpt_trace_bench" --device nvidia --wide-children $k --reps 3 --work \
       --variants base,wide,wide_scalar,wide_bitloop,wide_rayspace_bitloop "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/widek-$k.md" 2>&1
-    note ""; note "--wide-children $k (exit $?):"; grep -E '^\| ' "$out/logs/widek-$k.md" >> "$summary"
+    rc_=$?; note ""; note "--wide-children $k (exit $rc_):"; grep -E '^\| ' "$out/logs/widek-$k.md" >> "$summary"
   done
 fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
@@ -172,7 +179,7 @@ if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
   for devs in nvidia cpu nvidia,cpu; do
     timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
       --max-depth 8 --spp 100000 --time 10 -o "/tmp/clpt-gpu-multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
-    note ""; note "--device $devs (exit $?):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
+    rc_=$?; note ""; note "--device $devs (exit $rc_):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
 # A/B of kernel trees on NVIDIA in one run (CLPT_GPU_AB_KERNELS: one or more other commits' kernels/
@@ -183,7 +190,7 @@ if want ab && [ -n "${CLPT_GPU_AB_KERNELS:-}" ]; then
   note ""; note "### Kernel A/B on NVIDIA: $CLPT_GPU_AB_KERNELS against this tree's kernels/ ($src/kernels)"
   for round in 1 2; do
     for k in $CLPT_GPU_AB_KERNELS "$src/kernels"; do
-      CLPT_KERNEL_DIR=$k timeout 40 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
+      CLPT_KERNEL_DIR=$k timeout 120 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
         --height 1080 --max-depth 8 --spp 100000 --time 4 -o /tmp/clpt-gpu-ab.exr > "$out/logs/ab.log" 2>&1
       note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
     done
@@ -193,7 +200,7 @@ fi
 # whole ctest log).
 if want hostile; then
   CLPT_TEST_DEVICE=nvidia timeout 120 "$build/tests/stress/test_stress" --gtest_filter='HostileRays.*' > "$out/logs/hostile.log" 2>&1
-  note ""; note "### HostileRays.* on NVIDIA (exit $?)"
+  rc_=$?; note ""; note "### HostileRays.* on NVIDIA (exit $rc_)"
   note '```'; grep -E -A8 'Failure|^\[  (PASSED|FAILED|  OK) ' "$out/logs/hostile.log" | head -80 >> "$summary"; note '```'
 fi
 # The stress suite's long run on NVIDIA (issue #7): paths, NaN/Inf, leaks, self-hits.
@@ -201,7 +208,7 @@ if want stress; then
   t0=$(date +%s)
   CLPT_STRESS_LONG=1 CLPT_STRESS_LONG_FACTOR=${CLPT_GPU_STRESS_FACTOR:-8} CLPT_TEST_DEVICE=nvidia \
     timeout "${CLPT_GPU_STRESS_TIMEOUT:-420}" "$build/tests/stress/test_stress" > "$out/logs/stress-long.log" 2>&1
-  note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $?, $(( $(date +%s) - t0 )) s)"
+  rc_=$?; note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $rc_, $(( $(date +%s) - t0 )) s)"
   note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
   tail -c 300000 "$out/logs/stress-long.log" > "$out/stress-long.log"
 fi
