@@ -19,26 +19,34 @@
  * stage; it is an opt-in variant while it is measured against the megakernel. */
 #include "integrator.cl"
 
-/* One path's state between stages (12 × 16 bytes). */
+/* One path's state between stages: 12 fields of 16 bytes, stored field by field (structure of
+ * arrays: field f of path p at f * stride + p, stride = the wave's capacity), so that neighbouring
+ * work-items read neighbouring addresses. */
+#define WF_ORIGIN 0u     /* xyz: the ray's origin; w: prev_bsdf_pdf */
+#define WF_DIRECTION 1u  /* xyz: the ray's direction; w: the ray cone's width at the origin */
+#define WF_THROUGHPUT 2u /* xyz; w: alpha */
+#define WF_RADIANCE 3u   /* xyz; w: the ray cone's spread */
+#define WF_HIT 4u        /* t, u, v, triangle (as float bits; CLPT_INVALID_INDEX: the ray escaped) */
+#define WF_SAMPLER0 5u   /* Sampler key, index, dimension, independent (as float bits) */
+#define WF_SAMPLER1 6u   /* Sampler shuffled, pair_seed; the vertex's shadow-ray seeds (sun, light) */
+#define WF_MISC 7u       /* depth (as float bits), -, -, - */
+#define WF_PENDING 8u    /* 8..11: next-event contributions waiting for their shadow rays: sun,
+                          * environment, punctual, emissive (0 where none or occluded) */
+
 typedef struct WfPath {
-  float4 origin;     /* xyz: the ray's origin; w: prev_bsdf_pdf */
-  float4 direction;  /* xyz: the ray's direction; w: the ray cone's width at the origin */
-  float4 throughput; /* xyz; w: alpha */
-  float4 radiance;   /* xyz; w: the ray cone's spread */
-  float4 hit;        /* t, u, v, triangle (as float bits; CLPT_INVALID_INDEX: the ray escaped) */
-  uint4 sampler0;    /* Sampler key, index, dimension, independent */
-  uint4 sampler1;    /* Sampler shuffled, pair_seed; the vertex's shadow-ray seeds (sun, light) */
-  uint4 misc;        /* depth, -, -, - */
-  float4 pending[4]; /* next-event contributions waiting for their shadow rays: sun, environment,
-                      * punctual, emissive (0 where none or occluded) */
+  __global float4* base;
+  uint stride;
+  uint p;
 } WfPath;
 
-/* One shadow ray: slot 4p + k belongs to path p's pending[k]. */
-typedef struct WfShadow {
-  float4 origin;    /* xyz; w: tmax */
-  float4 direction; /* xyz; w: the hit filter's seed (as float bits) */
-  float4 cone;      /* width, spread (the ray cone at the shading point), -, - */
-} WfShadow;
+#define WF_AT(path, field) ((path).base[(uint)(field) * (path).stride + (path).p])
+
+/* One shadow ray: slot 4p + k belongs to path p's pending contribution k. Three fields, stored as
+ * the paths are (stride 4 × the capacity): origin (xyz; w: tmax), direction (xyz; w: the hit
+ * filter's seed as float bits), cone (width, spread at the shading point, -, -). */
+#define WF_SHADOW_ORIGIN 0u
+#define WF_SHADOW_DIRECTION 1u
+#define WF_SHADOW_CONE 2u
 
 #define WF_SCENE_PARAMS                                                                            \
   __constant const RenderParams *params, __global const ClptNode *nodes,                           \
@@ -60,9 +68,9 @@ typedef struct WfShadow {
   (void)scene;                                                                                     \
   (void)lights
 
-Sampler wf_load_sampler(__global const WfPath* p) {
+Sampler wf_load_sampler(WfPath p) {
   Sampler s;
-  const uint4 a = p->sampler0, b = p->sampler1;
+  const uint4 a = as_uint4(WF_AT(p, WF_SAMPLER0)), b = as_uint4(WF_AT(p, WF_SAMPLER1));
   s.key = a.x;
   s.index = a.y;
   s.dimension = a.z;
@@ -72,13 +80,21 @@ Sampler wf_load_sampler(__global const WfPath* p) {
   return s;
 }
 
-void wf_store_sampler(__global WfPath* p, const Sampler* s, uint seed_sun, uint seed_light) {
-  p->sampler0 = (uint4)(s->key, s->index, s->dimension, s->independent);
-  p->sampler1 = (uint4)(s->shuffled, s->pair_seed, seed_sun, seed_light);
+void wf_store_sampler(WfPath p, const Sampler* s, uint seed_sun, uint seed_light) {
+  WF_AT(p, WF_SAMPLER0) = as_float4((uint4)(s->key, s->index, s->dimension, s->independent));
+  WF_AT(p, WF_SAMPLER1) = as_float4((uint4)(s->shuffled, s->pair_seed, seed_sun, seed_light));
+}
+
+WfPath wf_path(__global float4* base, uint stride, uint p) {
+  WfPath r;
+  r.base = base;
+  r.stride = stride;
+  r.p = p;
+  return r;
 }
 
 /* The chunk's path p: pixel (band pixel pixel_begin + p / sample_count), sample p % sample_count. */
-__kernel void wf_generate(WF_SCENE_PARAMS, __global WfPath* paths, __global uint* queue,
+__kernel void wf_generate(WF_SCENE_PARAMS, __global float4* paths, uint stride, __global uint* queue,
                           uint pixel_begin, uint path_count) {
   const uint p = (uint)get_global_id(0);
   if (p >= path_count) return;
@@ -95,27 +111,28 @@ __kernel void wf_generate(WF_SCENE_PARAMS, __global WfPath* paths, __global uint
   else sampler_skip_2d(&smp);
   Ray ray = camera_ray(&params->camera, px, py, params->width, params->height, jx, jy, u_lens);
   RayCone cone = camera_cone(&params->camera, params->height);
-  __global WfPath* path = paths + p;
-  path->origin = (float4)(ray.origin, 0.0f);
-  path->direction = (float4)(ray.direction, cone.width);
-  path->throughput = (float4)(1.0f, 1.0f, 1.0f, 0.0f);
-  path->radiance = (float4)(0.0f, 0.0f, 0.0f, cone.spread);
+  const WfPath path = wf_path(paths, stride, p);
+  WF_AT(path, WF_ORIGIN) = (float4)(ray.origin, 0.0f);
+  WF_AT(path, WF_DIRECTION) = (float4)(ray.direction, cone.width);
+  WF_AT(path, WF_THROUGHPUT) = (float4)(1.0f, 1.0f, 1.0f, 0.0f);
+  WF_AT(path, WF_RADIANCE) = (float4)(0.0f, 0.0f, 0.0f, cone.spread);
   wf_store_sampler(path, &smp, 0u, 0u);
-  path->misc = (uint4)(0u);
-  for (int k = 0; k < 4; ++k) path->pending[k] = (float4)(0.0f);
+  WF_AT(path, WF_MISC) = as_float4((uint4)(0u));
+  for (uint k = 0; k < 4u; ++k) WF_AT(path, WF_PENDING + k) = (float4)(0.0f);
   queue[p] = p;
 }
 
 /* The closest hit of each queued path (its vertex's hit-filter seeds drawn first, as trace_path). */
-__kernel void wf_extend(WF_SCENE_PARAMS, __global WfPath* paths, __global const uint* queue,
-                        uint count) {
+__kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                        __global const uint* queue, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
   WF_SCENE_SETUP;
-  __global WfPath* path = paths + queue[i];
+  const WfPath path = wf_path(paths, stride, queue[i]);
+  const float4 d4 = WF_AT(path, WF_DIRECTION);
   Ray ray;
-  ray.origin = xyz(path->origin);
-  ray.direction = xyz(path->direction);
+  ray.origin = xyz(WF_AT(path, WF_ORIGIN));
+  ray.direction = xyz(d4);
   ray.tmin = 0.0f;
   ray.tmax = INFINITY;
   uint seed_sun = 0u, seed_light = 0u;
@@ -133,39 +150,40 @@ __kernel void wf_extend(WF_SCENE_PARAMS, __global WfPath* paths, __global const 
   const uint seed_hit = 0u;
 #endif
   filter.seed = hash_u32(seed_hit + 0x7f4a7c15u);
-  filter.cone.width = path->direction.w;
-  filter.cone.spread = path->radiance.w;
+  filter.cone.width = d4.w;
+  filter.cone.spread = WF_AT(path, WF_RADIANCE).w;
   wf_store_sampler(path, &smp, seed_sun, seed_light);
 #endif
   (void)seed_sun;
   (void)seed_light;
   if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) hit.triangle = CLPT_INVALID_INDEX;
-  path->hit = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
+  WF_AT(path, WF_HIT) = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
 }
 
 /* A shadow ray queued for path slot `slot` with contribution c (added if the ray is unoccluded). */
-void wf_queue_shadow(__global WfPath* path, __global WfShadow* shadows, __global uint* shadow_queue,
+void wf_queue_shadow(WfPath path, __global float4* shadows, __global uint* shadow_queue,
                      __global uint* counts, uint slot, const Ray* r, uint seed, RayCone cone,
                      float3 c) {
-  path->pending[slot & 3u] = (float4)(c, 0.0f);
-  __global WfShadow* s = shadows + slot;
-  s->origin = (float4)(r->origin, r->tmax);
-  s->direction = (float4)(r->direction, as_float(seed));
-  s->cone = (float4)(cone.width, cone.spread, 0.0f, 0.0f);
+  WF_AT(path, WF_PENDING + (slot & 3u)) = (float4)(c, 0.0f);
+  const uint stride = 4u * path.stride;
+  shadows[WF_SHADOW_ORIGIN * stride + slot] = (float4)(r->origin, r->tmax);
+  shadows[WF_SHADOW_DIRECTION * stride + slot] = (float4)(r->direction, as_float(seed));
+  shadows[WF_SHADOW_CONE * stride + slot] = (float4)(cone.width, cone.spread, 0.0f, 0.0f);
   shadow_queue[atomic_inc(counts + 1)] = slot;
 }
 
 /* counts[0]: paths queued for the next bounce (queue_out); counts[1]: shadow rays queued. */
-__kernel void wf_shade(WF_SCENE_PARAMS, __global WfPath* paths, __global const uint* queue_in,
-                       uint count, __global uint* queue_out, __global WfShadow* shadows,
-                       __global uint* shadow_queue, __global uint* counts) {
+__kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                       __global const uint* queue_in, uint count, __global uint* queue_out,
+                       __global float4* shadows, __global uint* shadow_queue, __global uint* counts) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
   WF_SCENE_SETUP;
   (void)emitters;
   const uint pid = queue_in[i];
-  __global WfPath* path = paths + pid;
-  const float4 o4 = path->origin, d4 = path->direction, t4 = path->throughput, r4 = path->radiance;
+  const WfPath path = wf_path(paths, stride, pid);
+  const float4 o4 = WF_AT(path, WF_ORIGIN), d4 = WF_AT(path, WF_DIRECTION);
+  const float4 t4 = WF_AT(path, WF_THROUGHPUT), r4 = WF_AT(path, WF_RADIANCE);
   Ray ray;
   ray.origin = xyz(o4);
   ray.direction = xyz(d4);
@@ -179,16 +197,17 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global WfPath* paths, __global const u
   float alpha = t4.w;
   /* The previous vertex's unoccluded next-event terms, in trace_path's order. */
   float3 radiance = xyz(r4);
-  for (int k = 0; k < 4; ++k) {
-    radiance += xyz(path->pending[k]);
-    path->pending[k] = (float4)(0.0f);
+  for (uint k = 0; k < 4u; ++k) {
+    radiance += xyz(WF_AT(path, WF_PENDING + k));
+    WF_AT(path, WF_PENDING + k) = (float4)(0.0f);
   }
-  const uint depth = path->misc.x;
+  const uint depth = as_uint(WF_AT(path, WF_MISC).x);
   Sampler smp = wf_load_sampler(path);
-  const uint seed_sun = path->sampler1.z, seed_light = path->sampler1.w;
+  const uint4 s1 = as_uint4(WF_AT(path, WF_SAMPLER1));
+  const uint seed_sun = s1.z, seed_light = s1.w;
   (void)seed_sun;
   (void)seed_light;
-  const float4 h4 = path->hit;
+  const float4 h4 = WF_AT(path, WF_HIT);
   Hit hit;
   hit.t = h4.x;
   hit.u = h4.y;
@@ -405,26 +424,28 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global WfPath* paths, __global const u
     alive = true;
   } while (false);
 
-  path->radiance = (float4)(radiance, cone.spread);
-  path->throughput = (float4)(throughput, alpha);
+  WF_AT(path, WF_RADIANCE) = (float4)(radiance, cone.spread);
+  WF_AT(path, WF_THROUGHPUT) = (float4)(throughput, alpha);
   if (alive) {
-    path->origin = (float4)(ray.origin, prev_bsdf_pdf);
-    path->direction = (float4)(ray.direction, cone.width);
-    path->misc.x = depth + 1u;
+    WF_AT(path, WF_ORIGIN) = (float4)(ray.origin, prev_bsdf_pdf);
+    WF_AT(path, WF_DIRECTION) = (float4)(ray.direction, cone.width);
+    WF_AT(path, WF_MISC) = as_float4((uint4)(depth + 1u, 0u, 0u, 0u));
     wf_store_sampler(path, &smp, seed_sun, seed_light);
     queue_out[atomic_inc(counts)] = pid;
   }
 }
 
 /* Each queued shadow ray: an occluded one clears its path's pending contribution. */
-__kernel void wf_shadow(WF_SCENE_PARAMS, __global WfPath* paths, __global const WfShadow* shadows,
-                        __global const uint* shadow_queue, uint count) {
+__kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                        __global const float4* shadows, __global const uint* shadow_queue, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
   WF_SCENE_SETUP;
   const uint slot = shadow_queue[i];
-  __global const WfShadow* s = shadows + slot;
-  const float4 o4 = s->origin, d4 = s->direction, c4 = s->cone;
+  const uint shadow_stride = 4u * stride;
+  const float4 o4 = shadows[WF_SHADOW_ORIGIN * shadow_stride + slot];
+  const float4 d4 = shadows[WF_SHADOW_DIRECTION * shadow_stride + slot];
+  const float4 c4 = shadows[WF_SHADOW_CONE * shadow_stride + slot];
   Ray r;
   r.origin = xyz(o4);
   r.direction = xyz(d4);
@@ -439,11 +460,12 @@ __kernel void wf_shadow(WF_SCENE_PARAMS, __global WfPath* paths, __global const 
 #else
   (void)c4;
 #endif
-  if (intersect_any(nodes, tris, &r CLPT_TRACE_FILTER)) paths[slot >> 2].pending[slot & 3u] = (float4)(0.0f);
+  if (intersect_any(nodes, tris, &r CLPT_TRACE_FILTER))
+    paths[(WF_PENDING + (slot & 3u)) * stride + (slot >> 2)] = (float4)(0.0f);
 }
 
 /* The chunk's pixels: each one's sample_count paths, in sample order, into the film. */
-__kernel void wf_accumulate(WF_SCENE_PARAMS, __global const WfPath* paths, uint pixel_begin,
+__kernel void wf_accumulate(WF_SCENE_PARAMS, __global float4* paths, uint stride, uint pixel_begin,
                             uint pixel_count, __global float4* film_sum, __global uint* film_count,
                             __global uint* nonfinite_count) {
   const uint i = (uint)get_global_id(0);
@@ -468,10 +490,10 @@ __kernel void wf_accumulate(WF_SCENE_PARAMS, __global const WfPath* paths, uint 
   float4 sum = (float4)(0.0f);
   uint nonfinite = 0u;
   for (uint s = 0; s < n; ++s) {
-    __global const WfPath* path = paths + i * n + s;
-    float3 radiance = xyz(path->radiance);
-    for (int k = 0; k < 4; ++k) radiance += xyz(path->pending[k]);
-    sum += finite_sample((float4)(radiance, path->throughput.w), &nonfinite);
+    const WfPath path = wf_path(paths, stride, i * n + s);
+    float3 radiance = xyz(WF_AT(path, WF_RADIANCE));
+    for (uint k = 0; k < 4u; ++k) radiance += xyz(WF_AT(path, WF_PENDING + k));
+    sum += finite_sample((float4)(radiance, WF_AT(path, WF_THROUGHPUT).w), &nonfinite);
   }
   const uint band_pixel = pixel_begin + i;
   const uint pixel = (params->row_begin + band_pixel / params->width) * params->width + band_pixel % params->width;

@@ -307,7 +307,8 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
 namespace {
 // The wavefront's one-dimensional launches: count work-items in groups of kWavefrontGroup.
 constexpr size_t kWavefrontGroup = 64;
-// Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each): 2^20 paths
+// Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each, structure of
+// arrays): 2^20 paths
 // are 384 MiB. CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
 constexpr size_t kWavefrontPaths = size_t(1) << 20;
 constexpr size_t kWavefrontPathBytes = 192;
@@ -369,23 +370,28 @@ void Renderer::launch_wavefront(uint32_t rows) {
   const cl_mem paths = wf_paths_.get(), shadows = wf_shadows_.get(), squeue = wf_shadow_queue_.get(),
                counts = wf_counts_.get(), film_sum = film_sum_.get(), film_count = film_count_.get(),
                nonfinite = nonfinite_.get();
-  set(shadow, "wf_shadow", 17, sizeof(cl_mem), &paths);
-  set(shadow, "wf_shadow", 18, sizeof(cl_mem), &shadows);
-  set(shadow, "wf_shadow", 19, sizeof(cl_mem), &squeue);
-  set(accumulate, "wf_accumulate", 17, sizeof(cl_mem), &paths);
-  set(accumulate, "wf_accumulate", 20, sizeof(cl_mem), &film_sum);
-  set(accumulate, "wf_accumulate", 21, sizeof(cl_mem), &film_count);
-  set(accumulate, "wf_accumulate", 22, sizeof(cl_mem), &nonfinite);
+  const cl_uint stride = cl_uint(wf_capacity_);  // the kernels' structure-of-arrays stride
+  for (cl_kernel k : {generate, extend, shade, shadow, accumulate}) {
+    set(k, "wavefront", 17, sizeof(cl_mem), &paths);
+    set(k, "wavefront", 18, sizeof(cl_uint), &stride);
+  }
+  set(shadow, "wf_shadow", 19, sizeof(cl_mem), &shadows);
+  set(shadow, "wf_shadow", 20, sizeof(cl_mem), &squeue);
+  set(accumulate, "wf_accumulate", 21, sizeof(cl_mem), &film_sum);
+  set(accumulate, "wf_accumulate", 22, sizeof(cl_mem), &film_count);
+  set(accumulate, "wf_accumulate", 23, sizeof(cl_mem), &nonfinite);
+  set(shade, "wf_shade", 22, sizeof(cl_mem), &shadows);
+  set(shade, "wf_shade", 23, sizeof(cl_mem), &squeue);
+  set(shade, "wf_shade", 24, sizeof(cl_mem), &counts);
   for (size_t begin = 0; begin < band_pixels; begin += chunk_pixels) {
     const cl_uint pixel_begin = cl_uint(begin);
     const cl_uint pixels = cl_uint(std::min(chunk_pixels, band_pixels - begin));
     cl_uint count = cl_uint(pixels * n);
     int in = 0;
     cl_mem queue_in = wf_queue_[0].get();
-    set(generate, "wf_generate", 17, sizeof(cl_mem), &paths);
-    set(generate, "wf_generate", 18, sizeof(cl_mem), &queue_in);
-    set(generate, "wf_generate", 19, sizeof(cl_uint), &pixel_begin);
-    set(generate, "wf_generate", 20, sizeof(cl_uint), &count);
+    set(generate, "wf_generate", 19, sizeof(cl_mem), &queue_in);
+    set(generate, "wf_generate", 20, sizeof(cl_uint), &pixel_begin);
+    set(generate, "wf_generate", 21, sizeof(cl_uint), &count);
     enqueue_1d(q, generate, count, "launching wf_generate");
     // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
     while (count > 0) {
@@ -394,30 +400,25 @@ void Renderer::launch_wavefront(uint32_t rows) {
       static const cl_uint zero2[2] = {0, 0};
       check_cl(clEnqueueWriteBuffer(q, counts, CL_FALSE, 0, sizeof(zero2), zero2, 0, nullptr, nullptr),
                "clEnqueueWriteBuffer", "clearing the wavefront queue counts");
-      set(extend, "wf_extend", 17, sizeof(cl_mem), &paths);
-      set(extend, "wf_extend", 18, sizeof(cl_mem), &queue_in);
-      set(extend, "wf_extend", 19, sizeof(cl_uint), &count);
+      set(extend, "wf_extend", 19, sizeof(cl_mem), &queue_in);
+      set(extend, "wf_extend", 20, sizeof(cl_uint), &count);
       enqueue_1d(q, extend, count, "launching wf_extend");
-      set(shade, "wf_shade", 17, sizeof(cl_mem), &paths);
-      set(shade, "wf_shade", 18, sizeof(cl_mem), &queue_in);
-      set(shade, "wf_shade", 19, sizeof(cl_uint), &count);
-      set(shade, "wf_shade", 20, sizeof(cl_mem), &queue_out);
-      set(shade, "wf_shade", 21, sizeof(cl_mem), &shadows);
-      set(shade, "wf_shade", 22, sizeof(cl_mem), &squeue);
-      set(shade, "wf_shade", 23, sizeof(cl_mem), &counts);
+      set(shade, "wf_shade", 19, sizeof(cl_mem), &queue_in);
+      set(shade, "wf_shade", 20, sizeof(cl_uint), &count);
+      set(shade, "wf_shade", 21, sizeof(cl_mem), &queue_out);
       enqueue_1d(q, shade, count, "launching wf_shade");
       cl_uint c[2] = {0, 0};
       check_cl(clEnqueueReadBuffer(q, counts, CL_TRUE, 0, sizeof(c), c, 0, nullptr, nullptr),
                "clEnqueueReadBuffer", "reading the wavefront queue counts");
       if (c[1] > 0) {
-        set(shadow, "wf_shadow", 20, sizeof(cl_uint), &c[1]);
+        set(shadow, "wf_shadow", 21, sizeof(cl_uint), &c[1]);
         enqueue_1d(q, shadow, c[1], "launching wf_shadow");
       }
       count = c[0];
       in = 1 - in;
     }
-    set(accumulate, "wf_accumulate", 18, sizeof(cl_uint), &pixel_begin);
-    set(accumulate, "wf_accumulate", 19, sizeof(cl_uint), &pixels);
+    set(accumulate, "wf_accumulate", 19, sizeof(cl_uint), &pixel_begin);
+    set(accumulate, "wf_accumulate", 20, sizeof(cl_uint), &pixels);
     enqueue_1d(q, accumulate, pixels, "launching wf_accumulate");
   }
 }
