@@ -135,10 +135,13 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
       "$shared/scenes/$sc" --width 1920 --height 1080 --max-depth 65 --spp 16 --calls 8 \
       > "$out/logs/peer-mitsuba-${sc%%/*}.log" 2>&1
     note "mitsuba $sc (exit $?): $(tail -1 "$out/logs/peer-mitsuba-${sc%%/*}.log")"
-    for sampler in sobol independent; do
-      timeout 120 "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 --height 1080 \
-        --max-depth 65 --spp 256 --sampler $sampler -o /tmp/clpt-gpu-peer.exr > "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" 2>&1
-      note "clpt $sc --sampler $sampler (exit $?): $(grep -E 'rendered' "$out/logs/peer-clpt-${sc%%/*}-$sampler.log" | tail -1)"
+    # The single kernel with both samplers, then the wavefront kernels (CLPT_PT_WAVEFRONT=1).
+    for run in "0 sobol" "0 independent" "1 independent"; do
+      set -- $run
+      log="$out/logs/peer-clpt-${sc%%/*}-$2-wf$1.log"
+      CLPT_PT_WAVEFRONT=$1 timeout 120 "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 \
+        --height 1080 --max-depth 65 --spp 256 --sampler $2 -o /tmp/clpt-gpu-peer.exr > "$log" 2>&1
+      note "clpt $sc --sampler $2, CLPT_PT_WAVEFRONT=$1 (exit $?): $(grep -E 'rendered' "$log" | tail -1)"
     done
   done
 fi
