@@ -33,6 +33,7 @@ struct Options {
   std::string shared = CLPT_SHARED_DIR_DEFAULT;
   double seconds = 5.0;
   std::string only;
+  std::string stack_variants;  // --only stack: comma-separated keys, "" = all
 };
 
 bool exists(const std::string& p) { return access(p.c_str(), R_OK) == 0; }
@@ -528,8 +529,9 @@ int main(int argc, char** argv) {
     else if (a == "--shared") o.shared = next();
     else if (a == "--seconds") o.seconds = std::atof(next().c_str());
     else if (a == "--only") o.only = next();
+    else if (a == "--stack-variants") o.stack_variants = next();
     else {
-      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME[,NAME...]]\n");
+      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME[,NAME...]] [--stack-variants KEY,...]\n");
       return 2;
     }
   }
@@ -869,29 +871,40 @@ int main(int argc, char** argv) {
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
     section(gpu ? "Traversal and work-group shape in the path tracer, 1920x1080, max depth 8"
                 : "Traversal and work-group shape in the path tracer, 256x256, max depth 8");
-    const struct {
+    struct Variant {
+      const char* key;  // --stack-variants picks by these
       const char* name;
       const char* stack;
-      const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default
+      const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default, "wavefront" for CLPT_PT_WAVEFRONT=1
       const char* bvh;         // CLPT_BVH (wide-greedy: wide with CLPT_BVH_COLLAPSE=greedy)
-    } variants[] = {{"slot stack, driver's groups", "slot", "driver", "binary"},
-                    {"t-near stack, driver's groups", "tnear", "driver", "binary"},
-                    {"while-while, driver's groups", "whilewhile", "driver", "binary"},
-                    {"t-near stack, 8x8 groups", "tnear", "8x8", "binary"},
-                    {"while-while, 8x8 groups", "whilewhile", "8x8", "binary"},
-                    {"while-while, 8x4 groups", "whilewhile", "8x4", "binary"},
-                    {"while-while, 16x8 groups", "whilewhile", "16x8", "binary"},
-                    {"while-while, 16x16 groups", "whilewhile", "16x16", "binary"},
-                    {"while-while, 4x4 groups", "whilewhile", "4x4", "binary"},
-                    {"default (Auto, unset work-group)", "", "", "binary"},
-                    {"wide BVH, 8x8 groups", "slot", "8x8", "wide"},
-                    {"wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
-                    {"wavefront, while-while", "whilewhile", "wavefront", "binary"},
-                    {"wavefront, t-near stack", "tnear", "wavefront", "binary"},
-                    {"wavefront, wide BVH", "slot", "wavefront", "wide"}};
-    constexpr int kVariants = sizeof(variants) / sizeof(variants[0]);
+    };
+    const Variant all_variants[] = {
+        {"slot", "slot stack, driver's groups", "slot", "driver", "binary"},
+        {"tnear", "t-near stack, driver's groups", "tnear", "driver", "binary"},
+        {"ww", "while-while, driver's groups", "whilewhile", "driver", "binary"},
+        {"tnear8x8", "t-near stack, 8x8 groups", "tnear", "8x8", "binary"},
+        {"ww8x8", "while-while, 8x8 groups", "whilewhile", "8x8", "binary"},
+        {"ww8x4", "while-while, 8x4 groups", "whilewhile", "8x4", "binary"},
+        {"ww16x8", "while-while, 16x8 groups", "whilewhile", "16x8", "binary"},
+        {"ww16x16", "while-while, 16x16 groups", "whilewhile", "16x16", "binary"},
+        {"ww4x4", "while-while, 4x4 groups", "whilewhile", "4x4", "binary"},
+        {"default", "default (Auto, unset work-group)", "", "", "binary"},
+        {"wide8x8", "wide BVH, 8x8 groups", "slot", "8x8", "wide"},
+        {"widegreedy", "wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
+        {"wf-ww", "wavefront, while-while", "whilewhile", "wavefront", "binary"},
+        {"wf-tnear", "wavefront, t-near stack", "tnear", "wavefront", "binary"},
+        {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"}};
+    std::vector<Variant> variants;
+    for (const Variant& v : all_variants)
+      if (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos)
+        variants.push_back(v);
+    if (variants.empty()) {
+      std::fprintf(stderr, "--stack-variants %s: none of the keys is known\n", o.stack_variants.c_str());
+      return 2;
+    }
+    const int kVariants = int(variants.size());
     const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
-    std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to slot |\n|---|---|---:|---:|\n");
+    std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to the first row |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
     if (exists(grid)) scenes.push_back(grid);
@@ -905,7 +918,7 @@ int main(int argc, char** argv) {
       clpt_scene s_wide_greedy = load(ctx, path);
       unsetenv("CLPT_BVH_COLLAPSE");
       unsetenv("CLPT_BVH");
-      clpt_renderer r[kVariants];
+      std::vector<clpt_renderer> r(kVariants);
       for (int v = 0; v < kVariants; ++v) {
         const clpt_scene s = std::strcmp(variants[v].bvh, "wide") == 0       ? s_wide
                              : std::strcmp(variants[v].bvh, "wide-greedy") == 0 ? s_wide_greedy
@@ -923,7 +936,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_TRAV_STACK");
       unsetenv("CLPT_PT_WORKGROUP");
       unsetenv("CLPT_PT_WAVEFRONT");
-      const std::vector<double> rate = best_rates(r, kVariants, w, h, 3, 0.5 * o.seconds);
+      const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
       for (int v = 0; v < kVariants; ++v) {
         std::printf("| %s | %s | %.3f | %.2f |\n", name.c_str(), variants[v].name, rate[v] / 1e6, rate[v] / rate[0]);

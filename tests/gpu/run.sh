@@ -28,7 +28,8 @@
 #   leaf    clpt_trace_bench --leaf 1|2|4|8 on NVIDIA: the BVH's leaf size, four variants
 #   widek   clpt_trace_bench --wide-children 8|4 --work on NVIDIA: the wide BVH's node width
 #   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide),
-#           work-group shapes and the wavefront kernels, 1080p (CLPT_GPU_STACK_TIMEOUT, default 420 s)
+#           work-group shapes and the wavefront kernels, 1080p (CLPT_GPU_STACK_TIMEOUT, default 420 s;
+#           CLPT_GPU_STACK_VARIANTS: clpt_bench's --stack-variants keys, default all)
 #   compile clpt_bench --only build on NVIDIA with the driver's own cache off (CUDA_CACHE_DISABLE=1):
 #           cold and cached kernel builds of the megakernel and the wavefront kernels
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
@@ -122,6 +123,7 @@ if want compile; then
 fi
 if want stack; then
   timeout "${CLPT_GPU_STACK_TIMEOUT:-420}" "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
+    ${CLPT_GPU_STACK_VARIANTS:+--stack-variants "$CLPT_GPU_STACK_VARIANTS"} \
     > "$out/logs/bench-stack.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device nvidia --only stack (exit $rc_)"; cat "$out/logs/bench-stack.md" >> "$summary"
 fi
