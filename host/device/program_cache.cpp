@@ -25,6 +25,7 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -353,12 +354,20 @@ std::string default_cache_dir() {
 // ---- Build ----
 
 cl_program build_program(cl_context context, const DeviceEntry& device, const std::string& source,
-                         const std::string& options, const std::string& cache_dir,
+                         const std::string& base_options, const std::string& cache_dir,
                          const KernelSources& sources, ProgramBuildInfo* info) {
   const auto start = std::chrono::steady_clock::now();
   ProgramBuildInfo local;
   ProgramBuildInfo& result = info ? *info : local;
   result = ProgramBuildInfo();
+  // CLPT_KERNEL_OPTIONS: more build options for every program (e.g. NVIDIA's -cl-nv-verbose or
+  // -cl-nv-maxrregcount=N); they are part of the cache key like the others.
+  std::string options = base_options;
+  if (const char* extra = std::getenv("CLPT_KERNEL_OPTIONS"); extra && *extra) options += std::string(" ") + extra;
+  // CLPT_KERNEL_LOG=1: the build log of every program compiled from source goes to stderr (with
+  // -cl-nv-verbose, NVIDIA's register and spill counts per kernel).
+  const char* log_env = std::getenv("CLPT_KERNEL_LOG");
+  const bool print_log = log_env && std::strcmp(log_env, "1") == 0;
   result.options = options;
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -420,6 +429,9 @@ cl_program build_program(cl_context context, const DeviceEntry& device, const st
     if (!why.empty()) notes += "clpt: kernel cache entry not written: " + why + "\n";
   }
   result.log = log;
+  if (print_log)
+    std::fprintf(stderr, "clpt: build log on %s, options '%s':\n%s\n", on.c_str(), options.c_str(),
+                 log.empty() ? "(empty)" : log.c_str());
   if (!notes.empty()) {
     if (!result.log.empty()) result.log += "\n";
     result.log += notes.substr(0, notes.size() - 1);

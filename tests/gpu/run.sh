@@ -52,6 +52,8 @@ summary=$out/summary.md
 note() { echo "$*" | tee -a "$summary"; }
 sections=" ${CLPT_GPU_SECTIONS:-ctest bench pt multi} "
 want() { [[ "$sections" == *" $1 "* ]]; }
+helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
+hdr=$shared/scenes/HDRI/courtyard.hdr
 
 # ---- NVIDIA's OpenCL next to PoCL (GPU.md: the ICD is not registered there) ----
 mkdir -p /tmp/vendors
@@ -120,6 +122,15 @@ if want compile; then
   CUDA_CACHE_DISABLE=1 timeout 300 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --only build \
     > "$out/logs/bench-compile.md" 2>&1
   rc_=$?; note ""; note "### CUDA_CACHE_DISABLE=1 clpt_bench --device nvidia --only build (exit $rc_)"; cat "$out/logs/bench-compile.md" >> "$summary"
+  # ptxas's registers, spills and stack per kernel (-cl-nv-verbose), the helmet under the HDRI
+  # (the render kernel, then the wavefront kernels).
+  for wf in 0 1; do
+    CLPT_PT_WAVEFRONT=$wf CLPT_KERNEL_OPTIONS=-cl-nv-verbose CLPT_KERNEL_LOG=1 timeout 120 "$build/host/clpt" render \
+      "$helmet" --hdri "$hdr" --device nvidia --width 64 --height 64 --spp 1 --cache-dir '' -o /tmp/clpt-gpu-nv.exr \
+      > "$out/logs/ptxas-wf$wf.log" 2>&1
+    rc_=$?; note ""; note "ptxas, CLPT_PT_WAVEFRONT=$wf (exit $rc_):"; note '```'
+    grep -E "Compiling entry|Function properties|registers|spill|stack frame" "$out/logs/ptxas-wf$wf.log" | head -40 >> "$summary"; note '```'
+  done
 fi
 if want stack; then
   timeout "${CLPT_GPU_STACK_TIMEOUT:-420}" "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
@@ -177,8 +188,6 @@ if want widek; then
 fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
 # time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
-helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
-hdr=$shared/scenes/HDRI/courtyard.hdr
 if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
   note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
   for devs in nvidia cpu nvidia,cpu; do
