@@ -877,6 +877,7 @@ int main(int argc, char** argv) {
       const char* stack;
       const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default, "wavefront" for CLPT_PT_WAVEFRONT=1
       const char* bvh;         // CLPT_BVH (wide-greedy: wide with CLPT_BVH_COLLAPSE=greedy)
+      const char* options = "";  // CLPT_KERNEL_OPTIONS (NVIDIA's -cl-nv-*: on GPUs only)
     };
     const Variant all_variants[] = {
         {"slot", "slot stack, driver's groups", "slot", "driver", "binary"},
@@ -893,10 +894,16 @@ int main(int argc, char** argv) {
         {"widegreedy", "wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
         {"wf-ww", "wavefront, while-while", "whilewhile", "wavefront", "binary"},
         {"wf-tnear", "wavefront, t-near stack", "tnear", "wavefront", "binary"},
-        {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"}};
+        {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"},
+        {"ww8x8-r64", "while-while, 8x8 groups, at most 64 registers", "whilewhile", "8x8", "binary",
+         "-cl-nv-maxrregcount=64"},
+        {"ww8x8-r96", "while-while, 8x8 groups, at most 96 registers", "whilewhile", "8x8", "binary",
+         "-cl-nv-maxrregcount=96"},
+        {"wf-ww-r64", "wavefront, while-while, at most 64 registers", "whilewhile", "wavefront", "binary",
+         "-cl-nv-maxrregcount=64"}};
     std::vector<Variant> variants;
     for (const Variant& v : all_variants)
-      if (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos)
+      if ((gpu || !*v.options) && (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos))
         variants.push_back(v);
     if (variants.empty()) {
       std::fprintf(stderr, "--stack-variants %s: none of the keys is known\n", o.stack_variants.c_str());
@@ -923,6 +930,8 @@ int main(int argc, char** argv) {
         const clpt_scene s = std::strcmp(variants[v].bvh, "wide") == 0       ? s_wide
                              : std::strcmp(variants[v].bvh, "wide-greedy") == 0 ? s_wide_greedy
                                                                               : s_binary;
+        if (*variants[v].options) setenv("CLPT_KERNEL_OPTIONS", variants[v].options, 1);
+        else unsetenv("CLPT_KERNEL_OPTIONS");
         if (*variants[v].stack) setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         else unsetenv("CLPT_TRAV_STACK");
         // "wavefront": the wavefront kernels (kernels/wavefront.cl), their own 1D launches.
@@ -936,6 +945,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_TRAV_STACK");
       unsetenv("CLPT_PT_WORKGROUP");
       unsetenv("CLPT_PT_WAVEFRONT");
+      unsetenv("CLPT_KERNEL_OPTIONS");
       const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
       for (int v = 0; v < kVariants; ++v) {
