@@ -86,12 +86,238 @@ float3 escaped_radiance(__constant const RenderParams* params, const Lights* lig
   return le;
 }
 
+/* ---- One path vertex, in pieces that trace_path and the wavefront kernels (wavefront.cl) share ----
+ * Every piece that adds light returns its term instead of adding it, so both integrators add the
+ * same terms in the same order. */
+
+/* The seeds of the hit filter (alpha blend) for each shadow ray of a vertex. */
+#define CLPT_SHADOW_SEED_SUN(s) hash_u32((s) + 0x2545f491u)
+#define CLPT_SHADOW_SEED_ENV(s) hash_u32((s) + 0x68bc21ebu)
+#define CLPT_SHADOW_SEED_PUNCTUAL(s) hash_u32((s) + 0x5bd1e995u)
+#define CLPT_SHADOW_SEED_EMISSIVE(s) hash_u32((s) + 0x1b873593u)
+
+/* Emission found by a ray that hit an emissive surface, MIS-weighted against the emitter sampler
+ * when the ray was BSDF-sampled (prev_bsdf_pdf > 0). */
+#ifdef CLPT_HAS_EMISSIVE
+float3 emission_found(__constant const RenderParams* params, __global const TriangleGeom* tris,
+                      const Material* mat, const SurfaceHit* sh, float3 wo, const Ray* ray,
+                      const Hit* hit, float prev_bsdf_pdf) {
+  float3 le = emitted_radiance(mat, sh->geometric_normal, wo);
+  float weight = 1.0f;
+  if (prev_bsdf_pdf > 0.0f) {
+    float cos_l = fabs(dot(sh->geometric_normal, wo));
+    /* The emitter sampler's pdf for this point, seen from the previous vertex. */
+    float pdf_light = emissive_pdf_solid_angle(mat, params->emissive_total_power, tris, hit->triangle,
+                                               ray->origin, hit->t, cos_l);
+    weight = mis_power(prev_bsdf_pdf, pdf_light);
+  }
+  return le * weight;
+}
+#endif
+
+/* Shade on the side the ray came from (surfaces are treated as two-sided for reflection); a
+ * shading normal that hides wo (interpolation on silhouettes, normal maps) would make the BRDF
+ * black, so the geometric normal replaces it. */
+void shading_side(const SurfaceHit* sh, float3 wo, float3* ng, float3* ns) {
+  *ng = sh->geometric_normal;
+  *ns = sh->shading_normal;
+  if (dot(*ng, wo) < 0.0f) {
+    *ng = -*ng;
+    *ns = -*ns;
+  }
+  if (dot(*ns, wo) <= 0.0f) *ns = *ng;
+}
+
+/* Every light's sample numbers, drawn whether or not the scene has the light (fixed dimensions per
+ * vertex). Two-dimensional samples come from one Sobol pair each (sampler_next_2d starts at an
+ * even dimension); the 1D choices are paired too: punctual light with emitter pick, BSDF lobe with
+ * Russian roulette. Numbers of lights a kernel variant lacks are skipped, not computed. */
+typedef struct LightNumbers {
+  float2 sun, env;
+  float2 picks; /* x: the punctual light, y: the emissive triangle */
+} LightNumbers;
+
+LightNumbers light_numbers(Sampler* smp) {
+  LightNumbers n;
+#ifdef CLPT_HAS_SUN
+  n.sun = sampler_next_2d(smp);
+#else
+  sampler_skip_2d(smp);
+  n.sun = (float2)(0.0f);
+#endif
+#ifdef CLPT_HAS_ENVIRONMENT
+  n.env = sampler_next_2d(smp);
+#else
+  sampler_skip_2d(smp);
+  n.env = (float2)(0.0f);
+#endif
+#if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
+  n.picks = sampler_next_2d(smp);
+#else
+  sampler_skip_2d(smp);
+  n.picks = (float2)(0.0f);
+#endif
+  return n;
+}
+
+/* The emissive triangle's point (drawn after the other lights' shadow rays). */
+float2 emitter_numbers(Sampler* smp) {
+#ifdef CLPT_HAS_EMISSIVE
+  return sampler_next_2d(smp);
+#else
+  sampler_skip_2d(smp);
+  return (float2)(0.0f);
+#endif
+}
+
+/* ---- Next-event estimation, one light type each: true when a shadow ray is to be traced, with the
+ * ray and the term it adds when unoccluded (throughput included) ---- */
+
+/* The sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays). A dark sun (the
+ * viewer's "Add a sun" before it is turned up) traces no shadow ray. */
+#ifdef CLPT_HAS_SUN
+bool nee_sun(__constant const RenderParams* params, const Material* mat, const SurfaceHit* sh,
+             float3 ng, float3 ns, float3 wo, float3 throughput, float2 u, Ray* shadow, float3* term) {
+  const float omc = params->sun_one_minus_cos;
+  const float3 axis = xyz(params->sun_direction);
+  float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u.x, u.y) : axis;
+  if (!(dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f)) return false;
+  float pdf_bsdf;
+  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
+  if (!(max_component(f_cos) > 0.0f)) return false;
+  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, INFINITY);
+  if (omc > 0.0f) {
+    const float pdf_light = sun_cone_pdf(omc);
+    *term = throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
+            (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+  } else {
+    *term = throughput * f_cos * xyz(params->sun_radiance);
+  }
+  return true;
+}
+#endif
+
+/* The environment map: importance-sampled, MIS against BSDF rays. */
+#ifdef CLPT_HAS_ENVIRONMENT
+bool nee_env(__constant const RenderParams* params, const Lights* lights, const Material* mat,
+             const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float2 u,
+             Ray* shadow, float3* term) {
+  float3 wi, le;
+  float pdf_light;
+  if (!(lights->env.width > 0u && env_sample(&lights->env, u.x, u.y, &wi, &le, &pdf_light) &&
+        dot(ng, wi) > 0.0f && max_component(le) > 0.0f))
+    return false;
+  float pdf_bsdf;
+  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
+  if (!(max_component(f_cos) > 0.0f)) return false;
+  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, INFINITY);
+  *term = throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+  return true;
+}
+#endif
+
+/* Point and spot lights: one chosen by power, delta (NEE only). The shadow ray ends at the light
+ * (t = 1 along the unnormalised direction). */
+#ifdef CLPT_HAS_PUNCTUAL
+bool nee_punctual(__constant const RenderParams* params, const Lights* lights, const Material* mat,
+                  const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float u,
+                  Ray* shadow, float3* term) {
+  if (params->punctual_count == 0u) return false;
+  PunctualSample ps;
+  if (!sample_punctual(lights->punctual, params->punctual_count, sh->position, u, &ps)) return false;
+  const float3 wi = normalize(ps.position - sh->position);
+  if (!(dot(ng, wi) > 0.0f)) return false;
+  float pdf_bsdf;
+  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
+  if (!(max_component(f_cos) > 0.0f)) return false;
+  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, 1.0f);
+  shadow->direction = ps.position - shadow->origin;
+  *term = throughput * f_cos * ps.radiance;
+  return true;
+}
+#endif
+
+/* Emissive triangles: power-weighted pick, then a point (light_emissive.cl), MIS against BSDF
+ * rays. The emission texture and coverage are read at the light point with the cone `here`. The
+ * shadow ray ends at the light point moved off the light towards us, so it can neither stop short
+ * of the light nor hit the light itself. */
+#ifdef CLPT_HAS_EMISSIVE
+bool nee_emissive(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
+                  const Material* mat, const SurfaceHit* sh, float3 ng, float3 ns, float3 wo,
+                  float3 throughput, RayCone here, float u_pick, float2 u, Ray* shadow, float3* term) {
+  if (params->emissive_count == 0u) return false;
+  LightSample ls;
+  if (!(sample_emissive(lights->emitters, params->emissive_count, scene->tris, scene->shade, scene->materials,
+                        params->emissive_total_power, sh->position, u_pick, u.x, u.y, &ls) &&
+        max_component(ls.radiance) > 0.0f))
+    return false;
+  float3 to_light = ls.position - sh->position;
+  float dist2 = dot(to_light, to_light);
+  float dist = sqrt(dist2);
+  float3 wi = to_light / dist;
+#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
+  {
+    const float light_w = here.width + here.spread * dist;
+#ifdef CLPT_HAS_TEXTURES
+    __global const Material* lm = scene->materials + scene->shade[ls.triangle].material;
+    const TextureRef er = lm->emissive_texture;
+    if (er.texture != CLPT_INVALID_INDEX) {
+      const SurfaceHit lh = surface_at(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+      ls.radiance *= xyz(surface_texture(scene, &lh, &er, true));
+    }
+#endif
+#ifdef CLPT_HAS_ALPHA
+    ls.radiance *= material_coverage(scene, ls.triangle, ls.u, ls.v, wi, light_w);
+#endif
+  }
+#else
+  (void)here;
+#endif
+  float cos_l = fabs(dot(ls.normal, wi));
+  if (!(dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f)) return false;
+  float pdf_bsdf;
+  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
+  if (!(max_component(f_cos) > 0.0f)) return false;
+  float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
+                                              ls.position_error);
+  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, 1.0f);
+  shadow->direction = light_point - shadow->origin;
+  float pdf_light = ls.pdf_area * dist2 / cos_l;
+  *term = throughput * f_cos * ls.radiance * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+  return true;
+}
+#endif
+
+/* Continue the path: BSDF sampling, then Russian roulette from depth 2 (unbiased: survivors are
+ * reweighted). False when the path ends; else the next ray, with the throughput, the pdf for MIS
+ * on what the ray finds and the ray cone updated. */
+bool continue_path(__constant const RenderParams* params, const Material* mat, const SurfaceHit* sh,
+                   float3 ng, float3 ns, float3 wo, uint depth, float cone_w, float2 u_lobe_rr,
+                   float2 u_dir, float3* throughput, float* prev_bsdf_pdf, RayCone* cone, Ray* ray) {
+  BsdfSample bs;
+  if (!gltf_bsdf_sample(mat, params->flags, ns, wo, u_lobe_rr.x, u_dir.x, u_dir.y, &bs)) return false;
+  if (dot(bs.wi, ng) <= 0.0f) return false; /* below the geometric surface: no reflection */
+  *throughput *= bs.weight;
+  /* A delta lobe (a smooth material's mirror) is invisible to light sampling, so what its ray
+   * finds takes the full contribution: pdf 0, as for a camera ray. */
+  *prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
+  /* The cone continues from here, widened by the lobe (kernels/material.cl); a mirror keeps its
+   * spread. */
+  cone->width = cone_w;
+  cone->spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat->roughness);
+  if (depth >= 2u) {
+    float survive = fmin(max_component(*throughput), 0.95f);
+    if (!(u_lobe_rr.y < survive)) return false;
+    *throughput /= survive;
+  }
+  *ray = spawn_ray(sh->position, sh->position_error, ng, bs.wi, INFINITY);
+  return true;
+}
+
 /* ---- One path ---- */
 float4 trace_path(__constant const RenderParams* params, __global const ClptNode* nodes,
                   const SceneBuffers* scene, const Lights* lights, uint px, uint py,
                   uint sample_index) {
-  __global const EmissiveTriangle* emitters = lights->emitters;
-  (void)emitters;
   __global const TriangleGeom* tris = scene->tris;
   Sampler smp = sampler_start(params->seed, py * params->width + px, sample_index, params->flags);
   float jx = sampler_next(&smp);
@@ -146,243 +372,70 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
     Material mat = scene->materials[sh.material];
     material_evaluate(scene, &sh, &mat);
     float3 wo = -ray.direction;
-
-    /* ---- Emission found by the ray ---- */
 #ifdef CLPT_HAS_EMISSIVE
-    if (mat.flags & CLPT_MATERIAL_EMISSIVE) {
-      float3 le = emitted_radiance(&mat, sh.geometric_normal, wo);
-      float weight = 1.0f;
-      if (prev_bsdf_pdf > 0.0f) {
-        float cos_l = fabs(dot(sh.geometric_normal, wo));
-        /* The emitter sampler's pdf for this point, seen from the previous vertex. */
-        float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
-                                                   ray.origin, hit.t, cos_l);
-        weight = mis_power(prev_bsdf_pdf, pdf_light);
-      }
-      radiance += throughput * le * weight;
-    }
+    if (mat.flags & CLPT_MATERIAL_EMISSIVE)
+      radiance += throughput * emission_found(params, tris, &mat, &sh, wo, &ray, &hit, prev_bsdf_pdf);
 #endif
     if (depth >= params->max_depth) break;
 
-    /* Shade on the side the ray came from (surfaces are treated as two-sided for reflection). */
-    float3 ng = sh.geometric_normal;
-    float3 ns = sh.shading_normal;
-    if (dot(ng, wo) < 0.0f) {
-      ng = -ng;
-      ns = -ns;
-    }
-    /* A shading normal that hides wo (interpolation on silhouettes, normal maps) would make the
-     * BRDF black. */
-    if (dot(ns, wo) <= 0.0f) ns = ng;
+    float3 ng, ns;
+    shading_side(&sh, wo, &ng, &ns);
     /* Shadow rays start with the cone at this point. */
     RayCone here;
     here.width = cone_w;
     here.spread = cone.spread;
-
-    /* Every light's sample numbers, drawn whether or not the scene has the light (fixed
-     * dimensions per vertex). Two-dimensional samples come from one Sobol pair each
-     * (sampler_next_2d starts at an even dimension); the 1D choices are paired too: punctual
-     * light with emitter pick, BSDF lobe with Russian roulette. */
-    /* Numbers of lights a kernel variant lacks are skipped, not computed. */
+    const LightNumbers un = light_numbers(&smp);
+    (void)un;
+    Ray shadow;
+    float3 term;
+    (void)shadow;
+    (void)term;
 #ifdef CLPT_HAS_SUN
-    const float2 u_sun = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_sun = (float2)(0.0f);
-#endif
-#ifdef CLPT_HAS_ENVIRONMENT
-    const float2 u_env = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_env = (float2)(0.0f);
-#endif
-#if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
-    const float2 u_picks = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_picks = (float2)(0.0f);
-#endif
-    const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
-    const float u_env0 = u_env.x, u_env1 = u_env.y;
-    const float u_punctual = u_picks.x;
-    (void)u_sun0;
-    (void)u_sun1;
-    (void)u_env0;
-    (void)u_env1;
-    (void)u_punctual;
-
-    /* ---- Sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays) ---- */
-#ifdef CLPT_HAS_SUN
-    {
-      const float omc = params->sun_one_minus_cos;
-      const float3 axis = xyz(params->sun_direction);
-      float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
-      /* A dark sun (the viewer's "Add a sun" before it is turned up) traces no shadow ray. */
-      if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
-        float pdf_bsdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-        if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
+    if (nee_sun(params, &mat, &sh, ng, ns, wo, throughput, un.sun, &shadow, &term)) {
 #ifdef CLPT_HIT_FILTER
-          filter.seed = hash_u32(seed_sun + 0x2545f491u);
-          filter.cone = here;
+      filter.seed = CLPT_SHADOW_SEED_SUN(seed_sun);
+      filter.cone = here;
 #endif
-          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
-            if (omc > 0.0f) {
-              const float pdf_light = sun_cone_pdf(omc);
-              radiance += throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
-                          (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-            } else {
-              radiance += throughput * f_cos * xyz(params->sun_radiance);
-            }
-          }
-        }
-      }
+      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
     }
 #endif
-
-    /* ---- Environment map: importance-sampled, MIS against BSDF rays ---- */
 #ifdef CLPT_HAS_ENVIRONMENT
-    {
-      float3 wi, le;
-      float pdf_light;
-      if (lights->env.width > 0u &&
-          env_sample(&lights->env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
-          max_component(le) > 0.0f) {
-        float pdf_bsdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-        if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
+    if (nee_env(params, lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term)) {
 #ifdef CLPT_HIT_FILTER
-          filter.seed = hash_u32(seed_sun + 0x68bc21ebu);
-          filter.cone = here;
+      filter.seed = CLPT_SHADOW_SEED_ENV(seed_sun);
+      filter.cone = here;
 #endif
-          if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
-            radiance += throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-        }
-      }
+      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
     }
 #endif
-
-    /* ---- Point and spot lights: one chosen by power, delta (NEE only) ---- */
 #ifdef CLPT_HAS_PUNCTUAL
-    if (params->punctual_count > 0u) {
-      PunctualSample ps;
-      if (sample_punctual(lights->punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
-        const float3 to_light = ps.position - sh.position;
-        const float3 wi = normalize(to_light);
-        if (dot(ng, wi) > 0.0f) {
-          float pdf_bsdf;
-          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-          if (max_component(f_cos) > 0.0f) {
-            /* The shadow ray ends at the light (t = 1 along the unnormalised direction). */
-            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-            shadow.direction = ps.position - shadow.origin;
+    if (nee_punctual(params, lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term)) {
 #ifdef CLPT_HIT_FILTER
-            filter.seed = hash_u32(seed_light + 0x5bd1e995u);
-            filter.cone = here;
+      filter.seed = CLPT_SHADOW_SEED_PUNCTUAL(seed_light);
+      filter.cone = here;
 #endif
-            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER))
-              radiance += throughput * f_cos * ps.radiance;
-          }
-        }
-      }
+      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
+    }
+#endif
+    const float2 u_em = emitter_numbers(&smp);
+    (void)u_em;
+#ifdef CLPT_HAS_EMISSIVE
+    if (nee_emissive(params, scene, lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
+                     &shadow, &term)) {
+#ifdef CLPT_HIT_FILTER
+      filter.seed = CLPT_SHADOW_SEED_EMISSIVE(seed_light);
+      filter.cone = here;
+#endif
+      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
     }
 #endif
 
-    /* ---- Emissive triangles: next-event estimation with MIS ---- */
-    const float u_pick = u_picks.y;
-#ifdef CLPT_HAS_EMISSIVE
-    const float2 u_em = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_em = (float2)(0.0f);
-#endif
-    const float u_em0 = u_em.x;
-    const float u_em1 = u_em.y;
-    (void)u_pick;
-    (void)u_em0;
-    (void)u_em1;
-#ifdef CLPT_HAS_EMISSIVE
-    if (params->emissive_count > 0u) {
-      const float u0 = u_em0, u1 = u_em1;
-      LightSample ls;
-      if (sample_emissive(emitters, params->emissive_count, tris, scene->shade, scene->materials,
-                          params->emissive_total_power, sh.position, u_pick, u0, u1, &ls) &&
-          max_component(ls.radiance) > 0.0f) {
-        float3 to_light = ls.position - sh.position;
-        float dist2 = dot(to_light, to_light);
-        float dist = sqrt(dist2);
-        float3 wi = to_light / dist;
-#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
-        {
-          /* Emission texture and coverage at the light point, seen from here. */
-          const float light_w = here.width + here.spread * dist;
-#ifdef CLPT_HAS_TEXTURES
-          __global const Material* lm = scene->materials + scene->shade[ls.triangle].material;
-          const TextureRef er = lm->emissive_texture;
-          if (er.texture != CLPT_INVALID_INDEX) {
-            const SurfaceHit lh = surface_at(scene, ls.triangle, ls.u, ls.v, wi, light_w);
-            ls.radiance *= xyz(surface_texture(scene, &lh, &er, true));
-          }
-#endif
-#ifdef CLPT_HAS_ALPHA
-          ls.radiance *= material_coverage(scene, ls.triangle, ls.u, ls.v, wi, light_w);
-#endif
-        }
-#endif
-        float cos_l = fabs(dot(ls.normal, wi));
-        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
-          float pdf_bsdf;
-          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-          if (max_component(f_cos) > 0.0f) {
-            /* The shadow ray ends at the light point moved off the light towards us, so it can
-             * neither stop short of the light nor hit the light itself. */
-            float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
-                                                        ls.position_error);
-            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-            shadow.direction = light_point - shadow.origin;
-#ifdef CLPT_HIT_FILTER
-            filter.seed = hash_u32(seed_light + 0x1b873593u);
-            filter.cone = here;
-#endif
-            if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) {
-              float pdf_light = ls.pdf_area * dist2 / cos_l;
-              radiance += throughput * f_cos * ls.radiance *
-                          (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-            }
-          }
-        }
-      }
-    }
-#endif
-
-    /* ---- Continue the path: BSDF sampling ---- */
+    /* ---- Continue the path: BSDF sampling and Russian roulette ---- */
     const float2 u_lobe_rr = sampler_next_2d(&smp);
     const float2 u_dir = sampler_next_2d(&smp);
-    float u_lobe = u_lobe_rr.x;
-    float u0 = u_dir.x;
-    float u1 = u_dir.y;
-    BsdfSample bs;
-    if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe, u0, u1, &bs)) break;
-    if (dot(bs.wi, ng) <= 0.0f) break; /* below the geometric surface: no reflection */
-    throughput *= bs.weight;
-    /* A delta lobe (a smooth material's mirror) is invisible to light sampling, so what its ray
-     * finds takes the full contribution: pdf 0, as for a camera ray. */
-    prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
-    /* The cone continues from here, widened by the lobe (kernels/material.cl); a mirror keeps
-     * its spread. */
-    cone.width = cone_w;
-    cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
-
-    /* ---- Russian roulette (unbiased: survivors are reweighted) ---- */
-    float u_rr = u_lobe_rr.y;
-    if (depth >= 2u) {
-      float survive = fmin(max_component(throughput), 0.95f);
-      if (!(u_rr < survive)) break;
-      throughput /= survive;
-    }
-    ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
+    if (!continue_path(params, &mat, &sh, ng, ns, wo, depth, cone_w, u_lobe_rr, u_dir, &throughput,
+                       &prev_bsdf_pdf, &cone, &ray))
+      break;
   }
 
   /* A non-finite sample is dropped by the kernel (below), which counts it. */

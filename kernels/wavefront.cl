@@ -15,8 +15,9 @@
  * terms to its radiance in the same order: the film equals the megakernel's up to the rounding of
  * contracted multiply-adds (tests/unit/test_multi_device.cpp). A shadow ray's contribution is added
  * when the path is next shaded, or at accumulation if the path ended, which is the order in which
- * trace_path adds it. This file repeats the per-vertex body of trace_path (integrator.cl) stage by
- * stage; it is an opt-in variant while it is measured against the megakernel. */
+ * trace_path adds it. The per-vertex pieces (emission, the four lights' next-event estimation, BSDF
+ * continuation) are integrator.cl's, shared with trace_path; only the order of work differs. An
+ * opt-in variant while it is measured against the single kernel (tests/bench/RESULTS.md). */
 #include "integrator.cl"
 
 /* One path's state between stages: 12 fields of 16 bytes, stored field by field (structure of
@@ -230,198 +231,53 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
     Material mat = scene.materials[sh.material];
     material_evaluate(&scene, &sh, &mat);
     float3 wo = -ray.direction;
-
 #ifdef CLPT_HAS_EMISSIVE
-    if (mat.flags & CLPT_MATERIAL_EMISSIVE) {
-      float3 le = emitted_radiance(&mat, sh.geometric_normal, wo);
-      float weight = 1.0f;
-      if (prev_bsdf_pdf > 0.0f) {
-        float cos_l = fabs(dot(sh.geometric_normal, wo));
-        float pdf_light = emissive_pdf_solid_angle(&mat, params->emissive_total_power, tris, hit.triangle,
-                                                   ray.origin, hit.t, cos_l);
-        weight = mis_power(prev_bsdf_pdf, pdf_light);
-      }
-      radiance += throughput * le * weight;
-    }
+    if (mat.flags & CLPT_MATERIAL_EMISSIVE)
+      radiance += throughput * emission_found(params, tris, &mat, &sh, wo, &ray, &hit, prev_bsdf_pdf);
 #endif
     if (depth >= params->max_depth) break;
 
-    float3 ng = sh.geometric_normal;
-    float3 ns = sh.shading_normal;
-    if (dot(ng, wo) < 0.0f) {
-      ng = -ng;
-      ns = -ns;
-    }
-    if (dot(ns, wo) <= 0.0f) ns = ng;
+    float3 ng, ns;
+    shading_side(&sh, wo, &ng, &ns);
     RayCone here;
     here.width = cone_w;
     here.spread = cone.spread;
     (void)here;
-
+    const LightNumbers un = light_numbers(&smp);
+    (void)un;
+    Ray shadow;
+    float3 term;
+    (void)shadow;
+    (void)term;
+    /* Each light's shadow ray is queued with its term (wf_shadow clears an occluded one). */
 #ifdef CLPT_HAS_SUN
-    const float2 u_sun = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_sun = (float2)(0.0f);
+    if (nee_sun(params, &mat, &sh, ng, ns, wo, throughput, un.sun, &shadow, &term))
+      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 0u, &shadow, CLPT_SHADOW_SEED_SUN(seed_sun),
+                      here, term);
 #endif
 #ifdef CLPT_HAS_ENVIRONMENT
-    const float2 u_env = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_env = (float2)(0.0f);
+    if (nee_env(params, &lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term))
+      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 1u, &shadow, CLPT_SHADOW_SEED_ENV(seed_sun),
+                      here, term);
 #endif
-#if defined(CLPT_HAS_EMISSIVE) || defined(CLPT_HAS_PUNCTUAL)
-    const float2 u_picks = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_picks = (float2)(0.0f);
-#endif
-    const float u_sun0 = u_sun.x, u_sun1 = u_sun.y;
-    const float u_env0 = u_env.x, u_env1 = u_env.y;
-    const float u_punctual = u_picks.x;
-    (void)u_sun0;
-    (void)u_sun1;
-    (void)u_env0;
-    (void)u_env1;
-    (void)u_punctual;
-
-#ifdef CLPT_HAS_SUN
-    {
-      const float omc = params->sun_one_minus_cos;
-      const float3 axis = xyz(params->sun_direction);
-      float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u_sun0, u_sun1) : axis;
-      if (dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f) {
-        float pdf_bsdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-        if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
-          float3 c;
-          if (omc > 0.0f) {
-            const float pdf_light = sun_cone_pdf(omc);
-            c = throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
-                (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-          } else {
-            c = throughput * f_cos * xyz(params->sun_radiance);
-          }
-          wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 0u, &shadow,
-                          hash_u32(seed_sun + 0x2545f491u), here, c);
-        }
-      }
-    }
-#endif
-
-#ifdef CLPT_HAS_ENVIRONMENT
-    {
-      float3 wi, le;
-      float pdf_light;
-      if (lights.env.width > 0u &&
-          env_sample(&lights.env, u_env0, u_env1, &wi, &le, &pdf_light) && dot(ng, wi) > 0.0f &&
-          max_component(le) > 0.0f) {
-        float pdf_bsdf;
-        float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-        if (max_component(f_cos) > 0.0f) {
-          Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, INFINITY);
-          wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 1u, &shadow,
-                          hash_u32(seed_sun + 0x68bc21ebu), here,
-                          throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light));
-        }
-      }
-    }
-#endif
-
 #ifdef CLPT_HAS_PUNCTUAL
-    if (params->punctual_count > 0u) {
-      PunctualSample ps;
-      if (sample_punctual(lights.punctual, params->punctual_count, sh.position, u_punctual, &ps)) {
-        const float3 to_light = ps.position - sh.position;
-        const float3 wi = normalize(to_light);
-        if (dot(ng, wi) > 0.0f) {
-          float pdf_bsdf;
-          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-          if (max_component(f_cos) > 0.0f) {
-            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-            shadow.direction = ps.position - shadow.origin;
-            wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 2u, &shadow,
-                            hash_u32(seed_light + 0x5bd1e995u), here, throughput * f_cos * ps.radiance);
-          }
-        }
-      }
-    }
+    if (nee_punctual(params, &lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term))
+      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 2u, &shadow,
+                      CLPT_SHADOW_SEED_PUNCTUAL(seed_light), here, term);
 #endif
-
-    const float u_pick = u_picks.y;
+    const float2 u_em = emitter_numbers(&smp);
+    (void)u_em;
 #ifdef CLPT_HAS_EMISSIVE
-    const float2 u_em = sampler_next_2d(&smp);
-#else
-    sampler_skip_2d(&smp);
-    const float2 u_em = (float2)(0.0f);
-#endif
-    const float u_em0 = u_em.x;
-    const float u_em1 = u_em.y;
-    (void)u_pick;
-    (void)u_em0;
-    (void)u_em1;
-#ifdef CLPT_HAS_EMISSIVE
-    if (params->emissive_count > 0u) {
-      LightSample ls;
-      if (sample_emissive(emitters, params->emissive_count, tris, scene.shade, scene.materials,
-                          params->emissive_total_power, sh.position, u_pick, u_em0, u_em1, &ls) &&
-          max_component(ls.radiance) > 0.0f) {
-        float3 to_light = ls.position - sh.position;
-        float dist2 = dot(to_light, to_light);
-        float dist = sqrt(dist2);
-        float3 wi = to_light / dist;
-#if defined(CLPT_HAS_TEXTURES) || defined(CLPT_HAS_ALPHA)
-        {
-          const float light_w = here.width + here.spread * dist;
-#ifdef CLPT_HAS_TEXTURES
-          __global const Material* lm = scene.materials + scene.shade[ls.triangle].material;
-          const TextureRef er = lm->emissive_texture;
-          if (er.texture != CLPT_INVALID_INDEX) {
-            const SurfaceHit lh = surface_at(&scene, ls.triangle, ls.u, ls.v, wi, light_w);
-            ls.radiance *= xyz(surface_texture(&scene, &lh, &er, true));
-          }
-#endif
-#ifdef CLPT_HAS_ALPHA
-          ls.radiance *= material_coverage(&scene, ls.triangle, ls.u, ls.v, wi, light_w);
-#endif
-        }
-#endif
-        float cos_l = fabs(dot(ls.normal, wi));
-        if (dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f) {
-          float pdf_bsdf;
-          float3 f_cos = gltf_bsdf_eval(&mat, params->flags, ns, wo, wi, &pdf_bsdf);
-          if (max_component(f_cos) > 0.0f) {
-            float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
-                                                        ls.position_error);
-            Ray shadow = spawn_ray(sh.position, sh.position_error, ng, wi, 1.0f);
-            shadow.direction = light_point - shadow.origin;
-            float pdf_light = ls.pdf_area * dist2 / cos_l;
-            wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 3u, &shadow,
-                            hash_u32(seed_light + 0x1b873593u), here,
-                            throughput * f_cos * ls.radiance * (mis_power(pdf_light, pdf_bsdf) / pdf_light));
-          }
-        }
-      }
-    }
+    if (nee_emissive(params, &scene, &lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
+                     &shadow, &term))
+      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 3u, &shadow,
+                      CLPT_SHADOW_SEED_EMISSIVE(seed_light), here, term);
 #endif
 
     const float2 u_lobe_rr = sampler_next_2d(&smp);
     const float2 u_dir = sampler_next_2d(&smp);
-    BsdfSample bs;
-    if (!gltf_bsdf_sample(&mat, params->flags, ns, wo, u_lobe_rr.x, u_dir.x, u_dir.y, &bs)) break;
-    if (dot(bs.wi, ng) <= 0.0f) break;
-    throughput *= bs.weight;
-    prev_bsdf_pdf = bs.delta ? 0.0f : bs.pdf;
-    cone.width = cone_w;
-    cone.spread += bs.delta ? 0.0f : 2.0f * gltf_alpha(mat.roughness);
-    if (depth >= 2u) {
-      float survive = fmin(max_component(throughput), 0.95f);
-      if (!(u_lobe_rr.y < survive)) break;
-      throughput /= survive;
-    }
-    ray = spawn_ray(sh.position, sh.position_error, ng, bs.wi, INFINITY);
-    alive = true;
+    alive = continue_path(params, &mat, &sh, ng, ns, wo, depth, cone_w, u_lobe_rr, u_dir, &throughput,
+                          &prev_bsdf_pdf, &cone, &ray);
   } while (false);
 
   WF_AT(path, WF_RADIANCE) = (float4)(radiance, cone.spread);
