@@ -161,28 +161,26 @@ __kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   WF_AT(path, WF_HIT) = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
 }
 
-/* A shadow ray queued for path slot `slot` with contribution c (added if the ray is unoccluded). */
-void wf_queue_shadow(WfPath path, __global float4* shadows, __global uint* shadow_queue,
-                     __global uint* counts, uint slot, const Ray* r, uint seed, RayCone cone,
-                     float3 c) {
+/* A shadow ray for path slot `slot` with term c (added if the ray is unoccluded); its bit in *mask
+ * queues it (wf_shade). */
+void wf_queue_shadow(WfPath path, __global float4* shadows, uint slot, const Ray* r, uint seed,
+                     RayCone cone, float3 c, uint* mask) {
   WF_AT(path, WF_PENDING + (slot & 3u)) = (float4)(c, 0.0f);
   const uint stride = 4u * path.stride;
   shadows[WF_SHADOW_ORIGIN * stride + slot] = (float4)(r->origin, r->tmax);
   shadows[WF_SHADOW_DIRECTION * stride + slot] = (float4)(r->direction, as_float(seed));
   shadows[WF_SHADOW_CONE * stride + slot] = (float4)(cone.width, cone.spread, 0.0f, 0.0f);
-  shadow_queue[atomic_inc(counts + 1)] = slot;
+  *mask |= 1u << (slot & 3u);
 }
 
-/* counts[0]: paths queued for the next bounce (queue_out); counts[1]: shadow rays queued. */
-__kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
-                       __global const uint* queue_in, uint count, __global uint* queue_out,
-                       __global float4* shadows, __global uint* shadow_queue, __global uint* counts) {
-  const uint i = (uint)get_global_id(0);
-  if (i >= count) return;
-  WF_SCENE_SETUP;
-  (void)emitters;
-  const uint pid = queue_in[i];
-  const WfPath path = wf_path(paths, stride, pid);
+/* One path's vertex: emission, the shadow rays (returned as a mask of the slots written), the next
+ * ray (*alive: the path goes on). */
+uint wf_shade_path(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
+                   WfPath path, __global float4* shadows, bool* alive_out) {
+  __global const TriangleGeom* tris = scene->tris;
+  (void)tris;
+  const uint pid = path.p;
+  uint mask = 0u;
   const float4 o4 = WF_AT(path, WF_ORIGIN), d4 = WF_AT(path, WF_DIRECTION);
   const float4 t4 = WF_AT(path, WF_THROUGHPUT), r4 = WF_AT(path, WF_RADIANCE);
   Ray ray;
@@ -221,15 +219,15 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   do {
     if (hit.triangle == CLPT_INVALID_INDEX) {
       if (depth > 0u || !(params->flags & CLPT_RENDER_TRANSPARENT))
-        radiance += throughput * escaped_radiance(params, &lights, ray.direction, prev_bsdf_pdf);
+        radiance += throughput * escaped_radiance(params, lights, ray.direction, prev_bsdf_pdf);
       break;
     }
     if (depth == 0) alpha = 1.0f;
 
     const float cone_w = cone.width + cone.spread * hit.t;
-    SurfaceHit sh = surface_at(&scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
-    Material mat = scene.materials[sh.material];
-    material_evaluate(&scene, &sh, &mat);
+    SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
+    Material mat = scene->materials[sh.material];
+    material_evaluate(scene, &sh, &mat);
     float3 wo = -ray.direction;
 #ifdef CLPT_HAS_EMISSIVE
     if (mat.flags & CLPT_MATERIAL_EMISSIVE)
@@ -252,26 +250,26 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
     /* Each light's shadow ray is queued with its term (wf_shadow clears an occluded one). */
 #ifdef CLPT_HAS_SUN
     if (nee_sun(params, &mat, &sh, ng, ns, wo, throughput, un.sun, &shadow, &term))
-      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 0u, &shadow, CLPT_SHADOW_SEED_SUN(seed_sun),
-                      here, term);
+      wf_queue_shadow(path, shadows, slot0 + 0u, &shadow, CLPT_SHADOW_SEED_SUN(seed_sun),
+                      here, term, &mask);
 #endif
 #ifdef CLPT_HAS_ENVIRONMENT
-    if (nee_env(params, &lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term))
-      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 1u, &shadow, CLPT_SHADOW_SEED_ENV(seed_sun),
-                      here, term);
+    if (nee_env(params, lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term))
+      wf_queue_shadow(path, shadows, slot0 + 1u, &shadow, CLPT_SHADOW_SEED_ENV(seed_sun),
+                      here, term, &mask);
 #endif
 #ifdef CLPT_HAS_PUNCTUAL
-    if (nee_punctual(params, &lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term))
-      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 2u, &shadow,
-                      CLPT_SHADOW_SEED_PUNCTUAL(seed_light), here, term);
+    if (nee_punctual(params, lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term))
+      wf_queue_shadow(path, shadows, slot0 + 2u, &shadow,
+                      CLPT_SHADOW_SEED_PUNCTUAL(seed_light), here, term, &mask);
 #endif
     const float2 u_em = emitter_numbers(&smp);
     (void)u_em;
 #ifdef CLPT_HAS_EMISSIVE
-    if (nee_emissive(params, &scene, &lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
+    if (nee_emissive(params, scene, lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
                      &shadow, &term))
-      wf_queue_shadow(path, shadows, shadow_queue, counts, slot0 + 3u, &shadow,
-                      CLPT_SHADOW_SEED_EMISSIVE(seed_light), here, term);
+      wf_queue_shadow(path, shadows, slot0 + 3u, &shadow,
+                      CLPT_SHADOW_SEED_EMISSIVE(seed_light), here, term, &mask);
 #endif
 
     const float2 u_lobe_rr = sampler_next_2d(&smp);
@@ -287,8 +285,41 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
     WF_AT(path, WF_DIRECTION) = (float4)(ray.direction, cone.width);
     WF_AT(path, WF_MISC) = as_float4((uint4)(depth + 1u, 0u, 0u, 0u));
     wf_store_sampler(path, &smp, seed_sun, seed_light);
-    queue_out[atomic_inc(counts)] = pid;
   }
+  *alive_out = alive;
+  return mask;
+}
+
+/* counts[0]: paths queued for the next bounce (queue_out); counts[1]: shadow rays queued. Each
+ * work-group reserves its entries with one global atomic per queue (a single counter that every
+ * work-item incremented would serialise the whole wave). */
+__kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                       __global const uint* queue_in, uint count, __global uint* queue_out,
+                       __global float4* shadows, __global uint* shadow_queue, __global uint* counts) {
+  const uint i = (uint)get_global_id(0);
+  const uint lid = (uint)get_local_id(0);
+  __local uint group_count[2], group_base[2];
+  if (lid == 0u) group_count[0] = group_count[1] = 0u;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  bool alive = false;
+  uint mask = 0u, pid = 0u;
+  if (i < count) {
+    WF_SCENE_SETUP;
+    pid = queue_in[i];
+    mask = wf_shade_path(params, &scene, &lights, wf_path(paths, stride, pid), shadows, &alive);
+  }
+  const uint shadow_count = popcount(mask);
+  const uint my_path = alive ? atomic_inc(&group_count[0]) : 0u;
+  uint my_shadow = shadow_count ? atomic_add(&group_count[1], shadow_count) : 0u;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  if (lid == 0u) {
+    group_base[0] = group_count[0] ? atomic_add(counts, group_count[0]) : 0u;
+    group_base[1] = group_count[1] ? atomic_add(counts + 1, group_count[1]) : 0u;
+  }
+  barrier(CLK_LOCAL_MEM_FENCE);
+  if (alive) queue_out[group_base[0] + my_path] = pid;
+  for (uint k = 0; k < 4u; ++k)
+    if (mask & (1u << k)) shadow_queue[group_base[1] + my_shadow++] = 4u * pid + k;
 }
 
 /* Each queued shadow ray: an occluded one clears its path's pending contribution. */

@@ -308,9 +308,10 @@ namespace {
 // The wavefront's one-dimensional launches: count work-items in groups of kWavefrontGroup.
 constexpr size_t kWavefrontGroup = 64;
 // Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each, structure of
-// arrays): 2^20 paths
-// are 384 MiB. CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
-constexpr size_t kWavefrontPaths = size_t(1) << 20;
+// arrays): an eighth of the device's memory, between 2^16 and 2^22 paths (1.5 GiB); bigger waves
+// spread the per-bounce launches and the host's read of the queue counts over more paths.
+// CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
+constexpr size_t kWavefrontPathsMin = size_t(1) << 16, kWavefrontPathsMax = size_t(1) << 22;
 constexpr size_t kWavefrontPathBytes = 192;
 constexpr size_t kWavefrontShadowBytes = 48;
 
@@ -327,7 +328,9 @@ void Renderer::launch_wavefront(uint32_t rows) {
   cl_command_queue q = queue_->queue();
   const size_t n = params_.sample_count;
   const size_t band_pixels = size_t(config_.width) * rows;
-  size_t cap = kWavefrontPaths;
+  const clpt_device_info& info = queue_->device().info;
+  const uint64_t by_memory = info.global_memory_bytes / 8 / (kWavefrontPathBytes + 4 * kWavefrontShadowBytes);
+  size_t cap = size_t(std::clamp<uint64_t>(by_memory, kWavefrontPathsMin, kWavefrontPathsMax));
   if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_PATHS"); v && *v) {
     char* end = nullptr;
     const unsigned long long c = std::strtoull(v, &end, 10);
