@@ -272,14 +272,17 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   TestSetup& s = setup();
   constexpr uint32_t kSpp = 4;
   const std::atomic<bool> kNeverCancel{false};
-  auto render = [&](int wavefront, bool banded) {
+  clpt::PackedScene binary = s.packed;
+  binary.bvh_layout = clpt::BvhLayout::Binary;
+  auto render = [&](int wavefront, bool banded, bool while_while = false) {
     clpt::RendererConfig c = config(2, CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_SUN);
     c.wavefront = wavefront;
     if (banded) {
       c.samples_per_launch = 0;
       c.target_launch_seconds = 1e-9;  // one row a launch after the first pass
     }
-    Renderer r(s.device, *s.sources, s.scene, s.packed, c);
+    if (while_while) c.trav_stack = clpt::TravStack::WhileWhile;  // the GPU default
+    Renderer r(s.device, *s.sources, s.scene, while_while ? binary : s.packed, c);
     r.set_sun(glm::vec3(0.3f, 1.0f, 0.2f), glm::vec3(5.0f));
     EXPECT_TRUE(r.render(kSpp, kNeverCancel));
     EXPECT_EQ(r.stats().nonfinite_samples, 0u);
@@ -302,6 +305,8 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   EXPECT_EQ(wave.counts, chunked.counts);
   // Adaptive launches group the samples differently (1 spp a launch at first): equal up to rounding.
   expect_same_samples(wave, chunked_bands, kSpp);
+  // The binary BVH with the while-while traversal (the GPU's defaults) in both integrators.
+  expect_same_samples(render(0, false, true), render(1, false, true), kSpp);
 }
 
 TEST(MultiDevice, MergedFilmEqualsOneDeviceFilm) {
