@@ -34,6 +34,7 @@ struct Options {
   double seconds = 5.0;
   std::string only;
   std::string stack_variants;  // --only stack: comma-separated keys, "" = all
+  std::string feature_scenes;  // --only features: comma-separated substrings of the scene paths, "" = all
 };
 
 bool exists(const std::string& p) { return access(p.c_str(), R_OK) == 0; }
@@ -530,8 +531,9 @@ int main(int argc, char** argv) {
     else if (a == "--seconds") o.seconds = std::atof(next().c_str());
     else if (a == "--only") o.only = next();
     else if (a == "--stack-variants") o.stack_variants = next();
+    else if (a == "--feature-scenes") o.feature_scenes = next();
     else {
-      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME[,NAME...]] [--stack-variants KEY,...]\n");
+      std::fprintf(stderr, "usage: clpt_bench [--device D] [--shared DIR] [--seconds S] [--only NAME[,NAME...]] [--stack-variants KEY,...] [--feature-scenes TEXT,...]\n");
       return 2;
     }
   }
@@ -795,6 +797,21 @@ int main(int argc, char** argv) {
                             "DamagedHelmetGrid/DamagedHelmetGrid.gltf"}) {
       const std::string path = o.shared + "/scenes/" + rel;
       if (exists(path)) scenes.push_back(path);
+    }
+    // --feature-scenes: only the scenes whose path contains one of the texts ("cornell" is the
+    // built-in box).
+    if (!o.feature_scenes.empty()) {
+      std::vector<std::string> kept;
+      std::string list = o.feature_scenes + ",";
+      for (const std::string& path : scenes)
+        for (size_t b = 0, e; (e = list.find(',', b)) != std::string::npos; b = e + 1) {
+          const std::string t = list.substr(b, e - b);
+          if (!t.empty() && (path.empty() ? t == "cornell" : path.find(t) != std::string::npos)) {
+            kept.push_back(path);
+            break;
+          }
+        }
+      scenes = kept;
     }
     for (const std::string& path : scenes) {
       const auto t_row = Clock::now();

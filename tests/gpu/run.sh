@@ -20,7 +20,8 @@
 # work can be split over several 10-minute calls:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
 #   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all; CLPT_GPU_BENCH_TIMEOUT, default
-#           240 s) and clpt_trace_bench on each of CLPT_GPU_DEVICES (default "nvidia cpu")
+#           240 s; CLPT_GPU_FEATURE_SCENES: --feature-scenes) and clpt_trace_bench on each of
+#           CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
@@ -98,7 +99,8 @@ fi
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   timeout "${CLPT_GPU_BENCH_TIMEOUT:-240}" "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
-    ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} > "$out/logs/bench-$dev.md" 2>&1
+    ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
+    > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
