@@ -102,10 +102,13 @@ want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
     ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
-  "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
-    "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
-    "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
-  rc_=$?; note ""; note "### clpt_trace_bench --device $dev (exit $rc_)"; cat "$out/logs/trace-$dev.md" >> "$summary"
+  # CLPT_GPU_TRACE=0 skips the traversal benchmark (a call that only wants clpt_bench's sections).
+  if [ "${CLPT_GPU_TRACE:-1}" != 0 ]; then
+    "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+      "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
+      "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
+    rc_=$?; note ""; note "### clpt_trace_bench --device $dev (exit $rc_)"; cat "$out/logs/trace-$dev.md" >> "$summary"
+  fi
   "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
     --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
