@@ -123,13 +123,9 @@ __kernel void wf_generate(WF_SCENE_PARAMS, __global float4* paths, uint stride, 
   queue[p] = p;
 }
 
-/* The closest hit of each queued path (its vertex's hit-filter seeds drawn first, as trace_path). */
-__kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
-                        __global const uint* queue, uint count) {
-  const uint i = (uint)get_global_id(0);
-  if (i >= count) return;
-  WF_SCENE_SETUP;
-  const WfPath path = wf_path(paths, stride, queue[i]);
+/* The closest hit of a path's ray (its vertex's hit-filter seeds drawn first, as trace_path). */
+void wf_extend_path(__global const ClptNode* nodes, const SceneBuffers* scene, WfPath path) {
+  __global const TriangleGeom* tris = scene->tris;
   const float4 d4 = WF_AT(path, WF_DIRECTION);
   Ray ray;
   ray.origin = xyz(WF_AT(path, WF_ORIGIN));
@@ -141,7 +137,7 @@ __kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
 #ifdef CLPT_HIT_FILTER
   Sampler smp = wf_load_sampler(path);
   HitFilter filter;
-  filter.scene = &scene;
+  filter.scene = scene;
 #ifdef CLPT_HAS_ALPHA_BLEND
   const uint seed_hit = (uint)(sampler_next(&smp) * 16777216.0f);
   seed_sun = (uint)(sampler_next(&smp) * 16777216.0f);
@@ -159,6 +155,14 @@ __kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   (void)seed_light;
   if (!intersect_closest(nodes, tris, &ray, &hit CLPT_TRACE_FILTER)) hit.triangle = CLPT_INVALID_INDEX;
   WF_AT(path, WF_HIT) = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
+}
+
+__kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                        __global const uint* queue, uint count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  wf_extend_path(nodes, &scene, wf_path(paths, stride, queue[i]));
 }
 
 /* A shadow ray for path slot `slot` with term c (added if the ray is unoccluded); its bit in *mask
@@ -322,13 +326,10 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
     if (mask & (1u << k)) shadow_queue[group_base[1] + my_shadow++] = 4u * pid + k;
 }
 
-/* Each queued shadow ray: an occluded one clears its path's pending contribution. */
-__kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
-                        __global const float4* shadows, __global const uint* shadow_queue, uint count) {
-  const uint i = (uint)get_global_id(0);
-  if (i >= count) return;
-  WF_SCENE_SETUP;
-  const uint slot = shadow_queue[i];
+/* Shadow ray `slot` (4 × path + light): if occluded, its path's pending term is cleared. */
+void wf_shadow_slot(__global const ClptNode* nodes, const SceneBuffers* scene, __global float4* paths,
+                    uint stride, __global const float4* shadows, uint slot) {
+  __global const TriangleGeom* tris = scene->tris;
   const uint shadow_stride = 4u * stride;
   const float4 o4 = shadows[WF_SHADOW_ORIGIN * shadow_stride + slot];
   const float4 d4 = shadows[WF_SHADOW_DIRECTION * shadow_stride + slot];
@@ -340,7 +341,7 @@ __kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   r.tmax = o4.w;
 #ifdef CLPT_HIT_FILTER
   HitFilter filter;
-  filter.scene = &scene;
+  filter.scene = scene;
   filter.seed = as_uint(d4.w);
   filter.cone.width = c4.x;
   filter.cone.spread = c4.y;
@@ -349,6 +350,32 @@ __kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
 #endif
   if (intersect_any(nodes, tris, &r CLPT_TRACE_FILTER))
     paths[(WF_PENDING + (slot & 3u)) * stride + (slot >> 2)] = (float4)(0.0f);
+}
+
+__kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                        __global const float4* shadows, __global const uint* shadow_queue, uint count) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  wf_shadow_slot(nodes, &scene, paths, stride, shadows, shadow_queue[i]);
+}
+
+/* The tail of a wave: once few paths are left, each queued path is finished by one work-item
+ * (extend, shade, its shadow rays, again), so the last bounces of the longest paths cost one
+ * launch instead of a few each. The same steps in the same order as the stages: the same film. */
+__kernel void wf_finish(WF_SCENE_PARAMS, __global float4* paths, uint stride,
+                        __global const uint* queue, uint count, __global float4* shadows) {
+  const uint i = (uint)get_global_id(0);
+  if (i >= count) return;
+  WF_SCENE_SETUP;
+  const uint pid = queue[i];
+  const WfPath path = wf_path(paths, stride, pid);
+  for (bool alive = true; alive;) {
+    wf_extend_path(nodes, &scene, path);
+    const uint mask = wf_shade_path(params, &scene, &lights, path, shadows, &alive);
+    for (uint k = 0; k < 4u; ++k)
+      if (mask & (1u << k)) wf_shadow_slot(nodes, &scene, paths, stride, shadows, 4u * pid + k);
+  }
 }
 
 /* The chunk's pixels: each one's sample_count paths, in sample order, into the film. */

@@ -219,10 +219,10 @@ void Renderer::build_kernel(uint32_t features) {
   cl_kernel kernel = clCreateKernel(program, "render", &err);
   if (err != CL_SUCCESS) clReleaseProgram(program);
   check_cl(err, "clCreateKernel", "creating kernel 'render'");
-  cl_kernel wf[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
+  cl_kernel wf[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
   if (wavefront_) {
-    static const char* const names[5] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate"};
-    for (int k = 0; k < 5 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
+    static const char* const names[6] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate", "wf_finish"};
+    for (int k = 0; k < 6 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
     if (err != CL_SUCCESS) {
       for (cl_kernel w : wf)
         if (w) clReleaseKernel(w);
@@ -237,7 +237,7 @@ void Renderer::build_kernel(uint32_t features) {
   if (program_) clReleaseProgram(program_);
   program_ = program;
   kernel_ = kernel;
-  for (int k = 0; k < 5; ++k) wf_kernels_[k] = wf[k];
+  for (int k = 0; k < 6; ++k) wf_kernels_[k] = wf[k];
   features_ = features;
   stats_.build_options = options;
   stats_.kernel_build_seconds = info.seconds;
@@ -338,6 +338,15 @@ void Renderer::launch_wavefront(uint32_t rows) {
       fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
     cap = size_t(c);
   }
+  // The tail: once no more than this many paths are left, one launch finishes them (wf_finish).
+  // CLPT_PT_WAVEFRONT_TAIL=N sets it (0: every bounce a stage of its own); default 1/16 of a chunk.
+  long long tail = -1;
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TAIL"); v && *v) {
+    char* end = nullptr;
+    tail = std::strtoll(v, &end, 10);
+    if (!end || *end || tail < 0)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TAIL=") + v + ": expected a path count ≥ 0");
+  }
   // Whole pixels per chunk (the accumulation adds a pixel's samples in order); at least one.
   const size_t chunk_pixels = std::min(band_pixels, std::max<size_t>(1, cap / n));
   const size_t need = chunk_pixels * n;
@@ -364,7 +373,8 @@ void Renderer::launch_wavefront(uint32_t rows) {
              std::string("setting argument ") + std::to_string(a) + " of kernel " + name);
   };
   cl_kernel generate = wf_kernels_[0], extend = wf_kernels_[1], shade = wf_kernels_[2],
-            shadow = wf_kernels_[3], accumulate = wf_kernels_[4];
+            shadow = wf_kernels_[3], accumulate = wf_kernels_[4], finish = wf_kernels_[5];
+  set_scene(finish, "wf_finish");
   set_scene(generate, "wf_generate");
   set_scene(extend, "wf_extend");
   set_scene(shade, "wf_shade");
@@ -374,7 +384,7 @@ void Renderer::launch_wavefront(uint32_t rows) {
                counts = wf_counts_.get(), film_sum = film_sum_.get(), film_count = film_count_.get(),
                nonfinite = nonfinite_.get();
   const cl_uint stride = cl_uint(wf_capacity_);  // the kernels' structure-of-arrays stride
-  for (cl_kernel k : {generate, extend, shade, shadow, accumulate}) {
+  for (cl_kernel k : {generate, extend, shade, shadow, accumulate, finish}) {
     set(k, "wavefront", 17, sizeof(cl_mem), &paths);
     set(k, "wavefront", 18, sizeof(cl_uint), &stride);
   }
@@ -386,6 +396,7 @@ void Renderer::launch_wavefront(uint32_t rows) {
   set(shade, "wf_shade", 22, sizeof(cl_mem), &shadows);
   set(shade, "wf_shade", 23, sizeof(cl_mem), &squeue);
   set(shade, "wf_shade", 24, sizeof(cl_mem), &counts);
+  set(finish, "wf_finish", 21, sizeof(cl_mem), &shadows);
   for (size_t begin = 0; begin < band_pixels; begin += chunk_pixels) {
     const cl_uint pixel_begin = cl_uint(begin);
     const cl_uint pixels = cl_uint(std::min(chunk_pixels, band_pixels - begin));
@@ -397,8 +408,15 @@ void Renderer::launch_wavefront(uint32_t rows) {
     set(generate, "wf_generate", 21, sizeof(cl_uint), &count);
     enqueue_1d(q, generate, count, "launching wf_generate");
     // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
+    const cl_uint tail_paths = cl_uint(tail >= 0 ? std::min<long long>(tail, count) : count / 16);
     while (count > 0) {
       queue_in = wf_queue_[in].get();
+      if (count <= tail_paths) {
+        set(finish, "wf_finish", 19, sizeof(cl_mem), &queue_in);
+        set(finish, "wf_finish", 20, sizeof(cl_uint), &count);
+        enqueue_1d(q, finish, count, "launching wf_finish");
+        break;
+      }
       cl_mem queue_out = wf_queue_[1 - in].get();
       static const cl_uint zero2[2] = {0, 0};
       check_cl(clEnqueueWriteBuffer(q, counts, CL_FALSE, 0, sizeof(zero2), zero2, 0, nullptr, nullptr),

@@ -132,10 +132,10 @@ class Renderer {
   TravStack stack_ = TravStack::Slot;  // resolved: never Auto
   size_t work_group_[2] = {0, 0};     // {0, 0}: the driver's choice
   bool wavefront_ = false;
-  // The wavefront kernels (generate, extend, shade, shadow, accumulate) and their buffers: path
+  // The wavefront kernels (generate, extend, shade, shadow, accumulate, finish) and their buffers: path
   // states, shadow rays, two path queues, the shadow queue, the queue counts. Allocated at the first
   // wavefront launch for wf_capacity_ paths.
-  cl_kernel wf_kernels_[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
+  cl_kernel wf_kernels_[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
   DeviceBuffer wf_paths_, wf_shadows_, wf_queue_[2], wf_shadow_queue_, wf_counts_;
   size_t wf_capacity_ = 0;
   DeviceBuffer film_sum_, film_count_;

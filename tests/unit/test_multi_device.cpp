@@ -266,7 +266,8 @@ TEST(Renderer, WorkGroupShapeGivesTheSameFilm) {
 // paths: the same sample dimensions and the same radiance terms in the same order, so the films
 // agree up to the rounding of contracted multiply-adds. A lit sun in the closed box queues shadow
 // rays that are all occluded: a shadow stage that failed to clear their contributions would
-// brighten the film. Chunks of a few paths give the same film bit for bit, row bands too.
+// brighten the film. Chunks of a few paths give the same film bit for bit, row bands too, and so
+// does finishing the paths in the tail kernel (all of them, or none).
 TEST(Renderer, WavefrontMatchesTheMegakernel) {
   REQUIRE_SETUP();
   TestSetup& s = setup();
@@ -305,6 +306,16 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   EXPECT_EQ(wave.counts, chunked.counts);
   // Adaptive launches group the samples differently (1 spp a launch at first): equal up to rounding.
   expect_same_samples(wave, chunked_bands, kSpp);
+  // The tail kernel (wf_finish) finishing every path, and never: the same paths.
+  setenv("CLPT_PT_WAVEFRONT_TAIL", "1000000", 1);
+  const Film finished = render(1, false);
+  setenv("CLPT_PT_WAVEFRONT_TAIL", "0", 1);
+  const Film staged = render(1, false);
+  setenv("CLPT_PT_WAVEFRONT_TAIL", "-1", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_PT_WAVEFRONT_TAIL");
+  expect_same_samples(mega, finished, kSpp);
+  expect_same_samples(mega, staged, kSpp);
   // The binary BVH with the while-while traversal (the GPU's defaults) in both integrators.
   expect_same_samples(render(0, false, true), render(1, false, true), kSpp);
 }
