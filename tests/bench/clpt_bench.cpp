@@ -911,6 +911,7 @@ int main(int argc, char** argv) {
         {"widegreedy", "wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
         {"wf-ww", "wavefront, while-while", "whilewhile", "wavefront", "binary"},
         {"wf-tnear", "wavefront, t-near stack", "tnear", "wavefront", "binary"},
+        {"wf-ww-notail", "wavefront, while-while, no tail kernel", "whilewhile", "wavefront-notail", "binary"},
         {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"},
         {"ww8x8-r64", "while-while, 8x8 groups, at most 64 registers", "whilewhile", "8x8", "binary",
          "-cl-nv-maxrregcount=64"},
@@ -952,8 +953,11 @@ int main(int argc, char** argv) {
         if (*variants[v].stack) setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         else unsetenv("CLPT_TRAV_STACK");
         // "wavefront": the wavefront kernels (kernels/wavefront.cl), their own 1D launches.
-        const bool wavefront = std::strcmp(variants[v].work_group, "wavefront") == 0;
+        // "wavefront-notail": every bounce a stage of its own (CLPT_PT_WAVEFRONT_TAIL=0).
+        const bool wavefront = std::strncmp(variants[v].work_group, "wavefront", 9) == 0;
         setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
+        if (std::strcmp(variants[v].work_group, "wavefront-notail") == 0) setenv("CLPT_PT_WAVEFRONT_TAIL", "0", 1);
+        else unsetenv("CLPT_PT_WAVEFRONT_TAIL");
         if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
@@ -962,6 +966,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_TRAV_STACK");
       unsetenv("CLPT_PT_WORKGROUP");
       unsetenv("CLPT_PT_WAVEFRONT");
+      unsetenv("CLPT_PT_WAVEFRONT_TAIL");
       unsetenv("CLPT_KERNEL_OPTIONS");
       const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
