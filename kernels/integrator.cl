@@ -170,48 +170,52 @@ float2 emitter_numbers(Sampler* smp) {
 #endif
 }
 
-/* ---- Next-event estimation, one light type each: true when a shadow ray is to be traced, with the
- * ray and the term it adds when unoccluded (throughput included) ---- */
+/* ---- Next-event estimation, one light type each ----
+ * A light's sample (nee_sample_*) is a direction, the radiance arriving along it, its pdf and the
+ * shadow ray; nee_evaluate weighs it by the BSDF (and MIS). nee_<light> does both: true when a
+ * shadow ray is to be traced, with the ray and the term it adds when unoccluded (throughput
+ * included). With -DCLPT_NEE_LOOP (env CLPT_PT_NEE_LOOP=1) trace_path runs the four lights through
+ * one rolled loop instead: one BSDF evaluation and one shadow traversal in the code, not four. */
+typedef struct NeeSample {
+  float3 wi;       /* unit direction towards the light */
+  float3 le;       /* radiance arriving along wi (a delta light: its irradiance-like term) */
+  float pdf_light; /* solid-angle density; 0 for a delta light (no MIS) */
+  Ray shadow;
+} NeeSample;
+
+bool nee_evaluate(__constant const RenderParams* params, const Material* mat, float3 ns, float3 wo,
+                  float3 throughput, const NeeSample* s, float3* term) {
+  float pdf_bsdf;
+  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, s->wi, &pdf_bsdf);
+  if (!(max_component(f_cos) > 0.0f)) return false;
+  *term = s->pdf_light > 0.0f ? throughput * f_cos * s->le * (mis_power(s->pdf_light, pdf_bsdf) / s->pdf_light)
+                              : throughput * f_cos * s->le;
+  return true;
+}
 
 /* The sun: a delta light (NEE only) or a cone (NEE + MIS against BSDF rays). A dark sun (the
  * viewer's "Add a sun" before it is turned up) traces no shadow ray. */
 #ifdef CLPT_HAS_SUN
-bool nee_sun(__constant const RenderParams* params, const Material* mat, const SurfaceHit* sh,
-             float3 ng, float3 ns, float3 wo, float3 throughput, float2 u, Ray* shadow, float3* term) {
+bool nee_sample_sun(__constant const RenderParams* params, const SurfaceHit* sh, float3 ng, float2 u,
+                    NeeSample* s) {
   const float omc = params->sun_one_minus_cos;
   const float3 axis = xyz(params->sun_direction);
-  float3 wi = omc > 0.0f ? sun_sample_cone(axis, omc, u.x, u.y) : axis;
-  if (!(dot(ng, wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f)) return false;
-  float pdf_bsdf;
-  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
-  if (!(max_component(f_cos) > 0.0f)) return false;
-  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, INFINITY);
-  if (omc > 0.0f) {
-    const float pdf_light = sun_cone_pdf(omc);
-    *term = throughput * f_cos * sun_disc_radiance(xyz(params->sun_radiance), omc) *
-            (mis_power(pdf_light, pdf_bsdf) / pdf_light);
-  } else {
-    *term = throughput * f_cos * xyz(params->sun_radiance);
-  }
+  s->wi = omc > 0.0f ? sun_sample_cone(axis, omc, u.x, u.y) : axis;
+  if (!(dot(ng, s->wi) > 0.0f && max_component(xyz(params->sun_radiance)) > 0.0f)) return false;
+  s->le = omc > 0.0f ? sun_disc_radiance(xyz(params->sun_radiance), omc) : xyz(params->sun_radiance);
+  s->pdf_light = omc > 0.0f ? sun_cone_pdf(omc) : 0.0f;
+  s->shadow = spawn_ray(sh->position, sh->position_error, ng, s->wi, INFINITY);
   return true;
 }
 #endif
 
 /* The environment map: importance-sampled, MIS against BSDF rays. */
 #ifdef CLPT_HAS_ENVIRONMENT
-bool nee_env(__constant const RenderParams* params, const Lights* lights, const Material* mat,
-             const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float2 u,
-             Ray* shadow, float3* term) {
-  float3 wi, le;
-  float pdf_light;
-  if (!(lights->env.width > 0u && env_sample(&lights->env, u.x, u.y, &wi, &le, &pdf_light) &&
-        dot(ng, wi) > 0.0f && max_component(le) > 0.0f))
+bool nee_sample_env(const Lights* lights, const SurfaceHit* sh, float3 ng, float2 u, NeeSample* s) {
+  if (!(lights->env.width > 0u && env_sample(&lights->env, u.x, u.y, &s->wi, &s->le, &s->pdf_light) &&
+        dot(ng, s->wi) > 0.0f && max_component(s->le) > 0.0f))
     return false;
-  float pdf_bsdf;
-  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
-  if (!(max_component(f_cos) > 0.0f)) return false;
-  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, INFINITY);
-  *term = throughput * f_cos * le * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+  s->shadow = spawn_ray(sh->position, sh->position_error, ng, s->wi, INFINITY);
   return true;
 }
 #endif
@@ -219,20 +223,17 @@ bool nee_env(__constant const RenderParams* params, const Lights* lights, const 
 /* Point and spot lights: one chosen by power, delta (NEE only). The shadow ray ends at the light
  * (t = 1 along the unnormalised direction). */
 #ifdef CLPT_HAS_PUNCTUAL
-bool nee_punctual(__constant const RenderParams* params, const Lights* lights, const Material* mat,
-                  const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float u,
-                  Ray* shadow, float3* term) {
+bool nee_sample_punctual(__constant const RenderParams* params, const Lights* lights, const SurfaceHit* sh,
+                         float3 ng, float u, NeeSample* s) {
   if (params->punctual_count == 0u) return false;
   PunctualSample ps;
   if (!sample_punctual(lights->punctual, params->punctual_count, sh->position, u, &ps)) return false;
-  const float3 wi = normalize(ps.position - sh->position);
-  if (!(dot(ng, wi) > 0.0f)) return false;
-  float pdf_bsdf;
-  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
-  if (!(max_component(f_cos) > 0.0f)) return false;
-  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, 1.0f);
-  shadow->direction = ps.position - shadow->origin;
-  *term = throughput * f_cos * ps.radiance;
+  s->wi = normalize(ps.position - sh->position);
+  if (!(dot(ng, s->wi) > 0.0f)) return false;
+  s->le = ps.radiance;
+  s->pdf_light = 0.0f;
+  s->shadow = spawn_ray(sh->position, sh->position_error, ng, s->wi, 1.0f);
+  s->shadow.direction = ps.position - s->shadow.origin;
   return true;
 }
 #endif
@@ -242,9 +243,8 @@ bool nee_punctual(__constant const RenderParams* params, const Lights* lights, c
  * shadow ray ends at the light point moved off the light towards us, so it can neither stop short
  * of the light nor hit the light itself. */
 #ifdef CLPT_HAS_EMISSIVE
-bool nee_emissive(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
-                  const Material* mat, const SurfaceHit* sh, float3 ng, float3 ns, float3 wo,
-                  float3 throughput, RayCone here, float u_pick, float2 u, Ray* shadow, float3* term) {
+bool nee_sample_emissive(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
+                         const SurfaceHit* sh, float3 ng, RayCone here, float u_pick, float2 u, NeeSample* s) {
   if (params->emissive_count == 0u) return false;
   LightSample ls;
   if (!(sample_emissive(lights->emitters, params->emissive_count, scene->tris, scene->shade, scene->materials,
@@ -275,18 +275,94 @@ bool nee_emissive(__constant const RenderParams* params, const SceneBuffers* sce
 #endif
   float cos_l = fabs(dot(ls.normal, wi));
   if (!(dot(ng, wi) > 0.0f && cos_l > 0.0f && dist > 0.0f && max_component(ls.radiance) > 0.0f)) return false;
-  float pdf_bsdf;
-  float3 f_cos = gltf_bsdf_eval(mat, params->flags, ns, wo, wi, &pdf_bsdf);
-  if (!(max_component(f_cos) > 0.0f)) return false;
+  s->wi = wi;
+  s->le = ls.radiance;
+  s->pdf_light = ls.pdf_area * dist2 / cos_l;
   float3 light_point = offset_ray_origin_bound(ls.position, dot(ls.normal, wi) < 0.0f ? ls.normal : -ls.normal,
                                               ls.position_error);
-  *shadow = spawn_ray(sh->position, sh->position_error, ng, wi, 1.0f);
-  shadow->direction = light_point - shadow->origin;
-  float pdf_light = ls.pdf_area * dist2 / cos_l;
-  *term = throughput * f_cos * ls.radiance * (mis_power(pdf_light, pdf_bsdf) / pdf_light);
+  s->shadow = spawn_ray(sh->position, sh->position_error, ng, wi, 1.0f);
+  s->shadow.direction = light_point - s->shadow.origin;
   return true;
 }
 #endif
+
+#ifdef CLPT_HAS_SUN
+bool nee_sun(__constant const RenderParams* params, const Material* mat, const SurfaceHit* sh,
+             float3 ng, float3 ns, float3 wo, float3 throughput, float2 u, Ray* shadow, float3* term) {
+  NeeSample s;
+  if (!nee_sample_sun(params, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
+    return false;
+  *shadow = s.shadow;
+  return true;
+}
+#endif
+
+#ifdef CLPT_HAS_ENVIRONMENT
+bool nee_env(__constant const RenderParams* params, const Lights* lights, const Material* mat,
+             const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float2 u,
+             Ray* shadow, float3* term) {
+  NeeSample s;
+  if (!nee_sample_env(lights, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
+    return false;
+  *shadow = s.shadow;
+  return true;
+}
+#endif
+
+#ifdef CLPT_HAS_PUNCTUAL
+bool nee_punctual(__constant const RenderParams* params, const Lights* lights, const Material* mat,
+                  const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float u,
+                  Ray* shadow, float3* term) {
+  NeeSample s;
+  if (!nee_sample_punctual(params, lights, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
+    return false;
+  *shadow = s.shadow;
+  return true;
+}
+#endif
+
+#ifdef CLPT_HAS_EMISSIVE
+bool nee_emissive(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
+                  const Material* mat, const SurfaceHit* sh, float3 ng, float3 ns, float3 wo,
+                  float3 throughput, RayCone here, float u_pick, float2 u, Ray* shadow, float3* term) {
+  NeeSample s;
+  if (!nee_sample_emissive(params, scene, lights, sh, ng, here, u_pick, u, &s) ||
+      !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
+    return false;
+  *shadow = s.shadow;
+  return true;
+}
+#endif
+
+/* Light k's sample (0 sun, 1 environment, 2 punctual, 3 emissive): the rolled loop's dispatch. */
+bool nee_sample(uint k, __constant const RenderParams* params, const SceneBuffers* scene,
+                const Lights* lights, const SurfaceHit* sh, float3 ng, RayCone here, LightNumbers un,
+                float2 u_em, NeeSample* s) {
+  (void)params;
+  (void)scene;
+  (void)lights;
+  (void)sh;
+  (void)ng;
+  (void)here;
+  (void)un;
+  (void)u_em;
+  (void)s;
+  switch (k) {
+#ifdef CLPT_HAS_SUN
+    case 0u: return nee_sample_sun(params, sh, ng, un.sun, s);
+#endif
+#ifdef CLPT_HAS_ENVIRONMENT
+    case 1u: return nee_sample_env(lights, sh, ng, un.env, s);
+#endif
+#ifdef CLPT_HAS_PUNCTUAL
+    case 2u: return nee_sample_punctual(params, lights, sh, ng, un.picks.x, s);
+#endif
+#ifdef CLPT_HAS_EMISSIVE
+    case 3u: return nee_sample_emissive(params, scene, lights, sh, ng, here, un.picks.y, u_em, s);
+#endif
+    default: return false;
+  }
+}
 
 /* Continue the path: BSDF sampling, then Russian roulette from depth 2 (unbiased: survivors are
  * reweighted). False when the path ends; else the next ray, with the throughput, the pdf for MIS
@@ -384,6 +460,29 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
     RayCone here;
     here.width = cone_w;
     here.spread = cone.spread;
+#ifdef CLPT_NEE_LOOP
+    {
+      /* All the light numbers first (the same dimensions as below), then one rolled loop. */
+      const LightNumbers un = light_numbers(&smp);
+      const float2 u_em = emitter_numbers(&smp);
+#pragma unroll 1
+      for (uint k = 0; k < 4u; ++k) {
+        NeeSample s;
+        float3 term;
+        if (!nee_sample(k, params, scene, lights, &sh, ng, here, un, u_em, &s) ||
+            !nee_evaluate(params, &mat, ns, wo, throughput, &s, &term))
+          continue;
+#ifdef CLPT_HIT_FILTER
+        filter.seed = k == 0u   ? CLPT_SHADOW_SEED_SUN(seed_sun)
+                      : k == 1u ? CLPT_SHADOW_SEED_ENV(seed_sun)
+                      : k == 2u ? CLPT_SHADOW_SEED_PUNCTUAL(seed_light)
+                                : CLPT_SHADOW_SEED_EMISSIVE(seed_light);
+        filter.cone = here;
+#endif
+        if (!intersect_any(nodes, tris, &s.shadow CLPT_TRACE_FILTER)) radiance += term;
+      }
+    }
+#else
     const LightNumbers un = light_numbers(&smp);
     (void)un;
     Ray shadow;
@@ -428,6 +527,8 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
 #endif
       if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
     }
+#endif
+
 #endif
 
     /* ---- Continue the path: BSDF sampling and Russian roulette ---- */

@@ -206,13 +206,17 @@ void Renderer::resolve_kernel_variant(bool gpu) {
     const char* v = env_choice("CLPT_PT_WAVEFRONT", {"0", "1"});
     wavefront_ = v && v[0] == '1';
   }
+  // CLPT_PT_NEE_LOOP=1: the single kernel's four lights in one rolled loop (-DCLPT_NEE_LOOP,
+  // kernels/integrator.cl): one BSDF evaluation and one shadow traversal in the code, not four.
+  const char* nee = env_choice("CLPT_PT_NEE_LOOP", {"0", "1"});
+  nee_loop_ = nee && nee[0] == '1';
 }
 
 void Renderer::build_kernel(uint32_t features) {
   const DeviceEntry& device = queue_->device();
   const std::string source = sources_->preprocess(wavefront_ ? "wavefront.cl" : "integrator.cl");
-  const std::string options =
-      build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_);
+  const std::string options = build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_) +
+                              (nee_loop_ ? " -DCLPT_NEE_LOOP" : "");
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;

@@ -132,6 +132,7 @@ class Renderer {
   TravStack stack_ = TravStack::Slot;  // resolved: never Auto
   size_t work_group_[2] = {0, 0};     // {0, 0}: the driver's choice
   bool wavefront_ = false;
+  bool nee_loop_ = false;  // -DCLPT_NEE_LOOP (env CLPT_PT_NEE_LOOP=1)
   // The wavefront kernels (generate, extend, shade, shadow, accumulate, finish) and their buffers: path
   // states, shadow rays, two path queues, the shadow queue, the queue counts. Allocated at the first
   // wavefront launch for wf_capacity_ paths.

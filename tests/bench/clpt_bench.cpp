@@ -913,6 +913,9 @@ int main(int argc, char** argv) {
         {"wf-tnear", "wavefront, t-near stack", "tnear", "wavefront", "binary"},
         {"wf-ww-notail", "wavefront, while-while, no tail kernel", "whilewhile", "wavefront-notail", "binary"},
         {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"},
+        {"ww8x8-loop", "while-while, 8x8 groups, lights in one loop", "whilewhile", "8x8", "binary",
+         "-DCLPT_NEE_LOOP"},
+        {"wide8x8-loop", "wide BVH, 8x8 groups, lights in one loop", "slot", "8x8", "wide", "-DCLPT_NEE_LOOP"},
         {"ww8x8-r64", "while-while, 8x8 groups, at most 64 registers", "whilewhile", "8x8", "binary",
          "-cl-nv-maxrregcount=64"},
         {"ww8x8-r96", "while-while, 8x8 groups, at most 96 registers", "whilewhile", "8x8", "binary",
@@ -921,7 +924,7 @@ int main(int argc, char** argv) {
          "-cl-nv-maxrregcount=64"}};
     std::vector<Variant> variants;
     for (const Variant& v : all_variants)
-      if ((gpu || !*v.options) && (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos))
+      if ((gpu || std::strncmp(v.options, "-cl-nv", 6) != 0) && (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos))
         variants.push_back(v);
     if (variants.empty()) {
       std::fprintf(stderr, "--stack-variants %s: none of the keys is known\n", o.stack_variants.c_str());

@@ -851,8 +851,8 @@ TEST_F(LightRender, ImportanceAndUniformEnvironmentSamplingAgree) {
   clpt_scene_release(scene);
 }
 
-// The wavefront path tracer (CLPT_PT_WAVEFRONT=1, kernels/wavefront.cl) against the megakernel in
-// a scene with every light type and the material features its stages handle: an environment map,
+// The wavefront path tracer (CLPT_PT_WAVEFRONT=1, kernels/wavefront.cl), and the single kernel with
+// its lights in one loop (CLPT_PT_NEE_LOOP=1), against the megakernel in a scene with every light type and the material features its stages handle: an environment map,
 // a sun cone, a point light, an emissive quad, a textured floor, an alpha-blended pane (stochastic
 // for camera and shadow rays alike). Same seeds: every pixel agrees up to float rounding.
 TEST_F(LightRender, WavefrontMatchesTheMegakernelWithEveryLight) {
@@ -906,10 +906,12 @@ TEST_F(LightRender, WavefrontMatchesTheMegakernelWithEveryLight) {
   point.position = glm::vec3(1.5f, 2.0f, 1.0f);
   point.intensity = glm::vec3(3.0f, 2.0f, 1.0f);
   clpt_scene scene = make_scene(b, {point});
-  auto render = [&](const char* wavefront) {
+  auto render = [&](const char* wavefront, const char* nee_loop = "0") {
     setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
+    setenv("CLPT_PT_NEE_LOOP", nee_loop, 1);
     clpt_renderer r = make_renderer(scene, 24, 16, 5, 7);
     unsetenv("CLPT_PT_WAVEFRONT");
+    unsetenv("CLPT_PT_NEE_LOOP");
     EXPECT_EQ(clpt_renderer_set_environment_map(r, exr.c_str()), CLPT_OK);
     EXPECT_EQ(clpt_renderer_set_sun_angle(r, 2.0f), CLPT_OK);
     EXPECT_EQ(clpt_renderer_render(r, 16), CLPT_OK) << clpt_renderer_last_error(r);
@@ -924,22 +926,26 @@ TEST_F(LightRender, WavefrontMatchesTheMegakernelWithEveryLight) {
     return f;
   };
   const Film mega = render("0");
-  const Film wave = render("1");
-  ASSERT_EQ(mega.rgba.size(), wave.rgba.size());
-  size_t bad = 0;
-  double total = 0.0;
-  for (size_t i = 0; i < mega.rgba.size(); ++i) {
-    total += mega.rgba[i];
-    const double d = std::fabs(double(mega.rgba[i]) - wave.rgba[i]);
-    if (d > 1e-4 * std::max(std::fabs(mega.rgba[i]), std::fabs(wave.rgba[i])) + 1e-6) {
-      if (bad < 8) std::printf("value %zu: megakernel %g, wavefront %g\n", i, mega.rgba[i], wave.rgba[i]);
-      ++bad;
+  auto expect_same = [&](const Film& other, const char* what) {
+    ASSERT_EQ(mega.rgba.size(), other.rgba.size());
+    size_t bad = 0;
+    double total = 0.0;
+    for (size_t i = 0; i < mega.rgba.size(); ++i) {
+      total += mega.rgba[i];
+      const double d = std::fabs(double(mega.rgba[i]) - other.rgba[i]);
+      if (d > 1e-4 * std::max(std::fabs(mega.rgba[i]), std::fabs(other.rgba[i])) + 1e-6) {
+        if (bad < 8) std::printf("value %zu: megakernel %g, %s %g\n", i, mega.rgba[i], what, other.rgba[i]);
+        ++bad;
+      }
     }
-  }
-  EXPECT_GT(total, 0.0);
-  // A Russian-roulette or lobe choice that rounding tips the other way changes one sample; allow
-  // a few such values in the 24×16×4 of the film, never more.
-  EXPECT_LE(bad, 4u) << "film values that differ beyond rounding";
+    EXPECT_GT(total, 0.0);
+    // A Russian-roulette or lobe choice that rounding tips the other way changes one sample; allow
+    // a few such values in the 24×16×4 of the film, never more.
+    EXPECT_LE(bad, 4u) << what << ": film values that differ beyond rounding";
+  };
+  expect_same(render("1"), "wavefront");
+  // The single kernel with its four lights in one rolled loop (CLPT_PT_NEE_LOOP=1).
+  expect_same(render("0", "1"), "NEE loop");
   clpt_scene_release(scene);
 }
 

@@ -316,6 +316,16 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   unsetenv("CLPT_PT_WAVEFRONT_TAIL");
   expect_same_samples(mega, finished, kSpp);
   expect_same_samples(mega, staged, kSpp);
+  // The single kernel's lights in one rolled loop (-DCLPT_NEE_LOOP, built with -Werror here).
+  setenv("CLPT_PT_NEE_LOOP", "1", 1);
+  {
+    clpt::RendererConfig c = config(2, CLPT_RENDER_ENERGY_COMPENSATION | CLPT_RENDER_SUN);
+    Renderer r(s.device, *s.sources, s.scene, s.packed, c);
+    EXPECT_NE(r.stats().build_options.find("-DCLPT_NEE_LOOP"), std::string::npos);
+  }
+  const Film looped = render(0, false);
+  unsetenv("CLPT_PT_NEE_LOOP");
+  expect_same_samples(mega, looped, kSpp);
   // The binary BVH with the while-while traversal (the GPU's defaults) in both integrators.
   expect_same_samples(render(0, false, true), render(1, false, true), kSpp);
 }
