@@ -32,7 +32,8 @@
 #           work-group shapes and the wavefront kernels, 1080p (CLPT_GPU_STACK_TIMEOUT, default 420 s;
 #           CLPT_GPU_STACK_VARIANTS: clpt_bench's --stack-variants keys, default all)
 #   compile clpt_bench --only build on NVIDIA with the driver's own cache off (CUDA_CACHE_DISABLE=1):
-#           cold and cached kernel builds of the megakernel and the wavefront kernels
+#           cold and cached kernel builds of the megakernel and the wavefront kernels, without and
+#           with CLPT_PT_NEE_LOOP=1; then ptxas's registers and spills (-cl-nv-verbose)
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
 #   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
@@ -124,9 +125,12 @@ done
 fi
 # The path tracer's traversal stack (issue #3), NVIDIA only.
 if want compile; then
-  CUDA_CACHE_DISABLE=1 timeout 300 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --only build \
-    > "$out/logs/bench-compile.md" 2>&1
-  rc_=$?; note ""; note "### CUDA_CACHE_DISABLE=1 clpt_bench --device nvidia --only build (exit $rc_)"; cat "$out/logs/bench-compile.md" >> "$summary"
+  for loop in 0 1; do  # CLPT_PT_NEE_LOOP: the lights in one rolled loop (less code to compile)
+    CLPT_PT_NEE_LOOP=$loop CUDA_CACHE_DISABLE=1 timeout 300 "$build/tests/bench/clpt_bench" --device nvidia \
+      --shared "$shared" --only build > "$out/logs/bench-compile-loop$loop.md" 2>&1
+    rc_=$?; note ""; note "### CLPT_PT_NEE_LOOP=$loop CUDA_CACHE_DISABLE=1 clpt_bench --device nvidia --only build (exit $rc_)"
+    grep -E '^\|' "$out/logs/bench-compile-loop$loop.md" >> "$summary"
+  done
   # ptxas's registers, spills and stack per kernel (-cl-nv-verbose), the helmet under the HDRI
   # (the render kernel, then the wavefront kernels).
   for wf in 0 1; do
