@@ -39,7 +39,8 @@
 #   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
 #   hostile the hostile-ray stress tests on NVIDIA, failures in full
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
-#           CLPT_GPU_STRESS_TIMEOUT, default 420 s)
+#           CLPT_GPU_STRESS_TIMEOUT, default 420 s; CLPT_GPU_STRESS_FILTER: a --gtest_filter, e.g.
+#           'Degenerate.*:Scale.*' for the rendered paths without the host-checked ray sections)
 set -uo pipefail
 debs=$(realpath "${1:?DEBS_DIR}")
 shared=$(realpath "${2:?SHARED_DIR}")
@@ -230,7 +231,8 @@ fi
 if want stress; then
   t0=$(date +%s)
   CLPT_STRESS_LONG=1 CLPT_STRESS_LONG_FACTOR=${CLPT_GPU_STRESS_FACTOR:-8} CLPT_TEST_DEVICE=nvidia \
-    timeout "${CLPT_GPU_STRESS_TIMEOUT:-420}" "$build/tests/stress/test_stress" > "$out/logs/stress-long.log" 2>&1
+    timeout "${CLPT_GPU_STRESS_TIMEOUT:-420}" "$build/tests/stress/test_stress" \
+    ${CLPT_GPU_STRESS_FILTER:+--gtest_filter="$CLPT_GPU_STRESS_FILTER"} > "$out/logs/stress-long.log" 2>&1
   rc_=$?; note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $rc_, $(( $(date +%s) - t0 )) s)"
   note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
   tail -c 300000 "$out/logs/stress-long.log" > "$out/stress-long.log"
