@@ -561,7 +561,9 @@ int main(int argc, char** argv) {
     // launch (1 sample at 64x64) is timed too: build + first launch is what a user waits for.
     // NVIDIA's driver keeps its own cache of compiled programs (~/.nv/ComputeCache): a truly cold
     // build there needs CUDA_CACHE_DISABLE=1 (tests/gpu/run.sh section "compile" sets it).
-    std::printf("(CUDA_CACHE_DISABLE=%s)\n\n", std::getenv("CUDA_CACHE_DISABLE") ? std::getenv("CUDA_CACHE_DISABLE") : "unset");
+    auto env_or = [](const char* name) { return std::getenv(name) ? std::getenv(name) : "unset"; };
+    std::printf("(CUDA_CACHE_DISABLE=%s, CLPT_PT_NEE_LOOP=%s, CLPT_KERNEL_OPTIONS=%s)\n\n", env_or("CUDA_CACHE_DISABLE"),
+                env_or("CLPT_PT_NEE_LOOP"), env_or("CLPT_KERNEL_OPTIONS"));
     std::printf("| scene | kernel | case | build s | from cache | first launch s |\n|---|---|---|---:|---|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
@@ -569,7 +571,11 @@ int main(int argc, char** argv) {
     for (const std::string& path : scenes) {
       clpt_scene s = load(ctx, path);
       const bool lit = !path.empty() && exists(hdr);
+      // CLPT_BENCH_BUILD_KERNELS=mega: the single kernel only (run.sh's compile section, to fit a call).
+      const char* which = std::getenv("CLPT_BENCH_BUILD_KERNELS");
+      const bool mega_only = which && std::strcmp(which, "mega") == 0;
       for (const char* wavefront : {"0", "1"}) {
+        if (mega_only && wavefront[0] == '1') continue;
         setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
         for (int k = 0; k < 2; ++k) {
           clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
@@ -916,6 +922,7 @@ int main(int argc, char** argv) {
         {"ww8x8-loop", "while-while, 8x8 groups, lights in one loop", "whilewhile", "8x8", "binary",
          "-DCLPT_NEE_LOOP"},
         {"wide8x8-loop", "wide BVH, 8x8 groups, lights in one loop", "slot", "8x8", "wide", "-DCLPT_NEE_LOOP"},
+        {"ww8x8-O1", "while-while, 8x8 groups, ptxas -O1", "whilewhile", "8x8", "binary", "-cl-nv-opt-level=1"},
         {"ww8x8-r64", "while-while, 8x8 groups, at most 64 registers", "whilewhile", "8x8", "binary",
          "-cl-nv-maxrregcount=64"},
         {"ww8x8-r96", "while-while, 8x8 groups, at most 96 registers", "whilewhile", "8x8", "binary",

@@ -126,11 +126,15 @@ done
 fi
 # The path tracer's traversal stack (issue #3), NVIDIA only.
 if want compile; then
-  for loop in 0 1; do  # CLPT_PT_NEE_LOOP: the lights in one rolled loop (less code to compile)
-    CLPT_PT_NEE_LOOP=$loop CUDA_CACHE_DISABLE=1 timeout 300 "$build/tests/bench/clpt_bench" --device nvidia \
-      --shared "$shared" --only build > "$out/logs/bench-compile-loop$loop.md" 2>&1
-    rc_=$?; note ""; note "### CLPT_PT_NEE_LOOP=$loop CUDA_CACHE_DISABLE=1 clpt_bench --device nvidia --only build (exit $rc_)"
-    grep -E '^\|' "$out/logs/bench-compile-loop$loop.md" >> "$summary"
+  # The defaults (single kernel and wavefront), then the single kernel with its lights in one
+  # rolled loop (CLPT_PT_NEE_LOOP=1) and with ptxas at -O1: less code or less optimisation to compile.
+  n=0
+  for run in "0 - both" "1 - mega" "0 -cl-nv-opt-level=1 mega"; do
+    set -- $run; n=$((n + 1)); opts=$2; [ "$opts" = - ] && opts=
+    CLPT_PT_NEE_LOOP=$1 CLPT_KERNEL_OPTIONS=$opts CLPT_BENCH_BUILD_KERNELS=$3 CUDA_CACHE_DISABLE=1 timeout 240 \
+      "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --only build > "$out/logs/bench-compile-$n.md" 2>&1
+    rc_=$?; note ""; note "### CLPT_PT_NEE_LOOP=$1 CLPT_KERNEL_OPTIONS='$opts' CUDA_CACHE_DISABLE=1 clpt_bench --only build (exit $rc_)"
+    grep -E '^\|' "$out/logs/bench-compile-$n.md" >> "$summary"
   done
   # ptxas's registers, spills and stack per kernel (-cl-nv-verbose), the helmet under the HDRI
   # (the render kernel, then the wavefront kernels).
