@@ -551,6 +551,7 @@ float4 finite_sample(float4 v, uint* nonfinite) {
   return (float4)(0.0f, 0.0f, 0.0f, isfinite(v.w) ? v.w : 0.0f);
 }
 
+#ifndef CLPT_WAVEFRONT_PROGRAM /* kernels/wavefront.cl includes this file for its functions only */
 /* ---- Kernel: a band of rows (row_begin, row_count), every pixel `sample_count` samples ----
  * One work-item per pixel, tracing its samples one path after another. (A persistent schedule with
  * path regeneration, lanes dealing out pixels and starting a new path as soon as one ends, was
@@ -584,3 +585,4 @@ __kernel void render(__constant const RenderParams* params, __global const ClptN
   film_count[pixel] += params->sample_count;
   if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
 }
+#endif /* CLPT_WAVEFRONT_PROGRAM */

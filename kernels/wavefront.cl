@@ -18,6 +18,7 @@
  * trace_path adds it. The per-vertex pieces (emission, the four lights' next-event estimation, BSDF
  * continuation) are integrator.cl's, shared with trace_path; only the order of work differs. An
  * opt-in variant while it is measured against the single kernel (tests/bench/RESULTS.md). */
+#define CLPT_WAVEFRONT_PROGRAM /* integrator.cl's functions without its render kernel */
 #include "integrator.cl"
 
 /* One path's state between stages: 12 fields of 16 bytes, stored field by field (structure of

@@ -220,7 +220,8 @@ void Renderer::build_kernel(uint32_t features) {
   ProgramBuildInfo info;
   cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
   cl_int err = CL_SUCCESS;
-  cl_kernel kernel = clCreateKernel(program, "render", &err);
+  // The wavefront program has no "render" kernel (wavefront.cl leaves it out: less to compile).
+  cl_kernel kernel = wavefront_ ? nullptr : clCreateKernel(program, "render", &err);
   if (err != CL_SUCCESS) clReleaseProgram(program);
   check_cl(err, "clCreateKernel", "creating kernel 'render'");
   cl_kernel wf[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
@@ -230,7 +231,6 @@ void Renderer::build_kernel(uint32_t features) {
     if (err != CL_SUCCESS) {
       for (cl_kernel w : wf)
         if (w) clReleaseKernel(w);
-      clReleaseKernel(kernel);
       clReleaseProgram(program);
       check_cl(err, "clCreateKernel", "creating the wavefront kernels");
     }
