@@ -198,6 +198,8 @@ void Renderer::resolve_kernel_variant(bool gpu) {
     wg[0] = gpu ? kGpuWorkGroup[0] : uint32_t(kCpuWorkGroupWidth);
     wg[1] = gpu ? kGpuWorkGroup[1] : 1;
   }
+  work_group_default_ = unset && !driver;
+  work_group_source_ = source;
   work_group_[0] = wg[0];
   work_group_[1] = wg[1];
   if (config_.wavefront >= 0) {
@@ -242,6 +244,21 @@ void Renderer::build_kernel(uint32_t features) {
   program_ = program;
   kernel_ = kernel;
   for (int k = 0; k < 6; ++k) wf_kernels_[k] = wf[k];
+  // A kernel that needs many registers may allow fewer work-items per group than the shape asks:
+  // the default shape then falls back to the driver's choice; a configured one is an error.
+  if (kernel_ && work_group_[0] != 0) {
+    size_t max_items = 0;
+    check_cl(clGetKernelWorkGroupInfo(kernel_, device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof(max_items),
+                                      &max_items, nullptr),
+             "clGetKernelWorkGroupInfo", "querying the render kernel's work-group size");
+    if (work_group_[0] * work_group_[1] > max_items) {
+      if (!work_group_default_)
+        fail(CLPT_ERROR_INVALID_ARGUMENT, work_group_source_ + ": the render kernel allows at most " +
+                                              std::to_string(max_items) + " work-items per group on " +
+                                              device.info.name);
+      work_group_[0] = work_group_[1] = 0;
+    }
+  }
   features_ = features;
   stats_.build_options = options;
   stats_.kernel_build_seconds = info.seconds;

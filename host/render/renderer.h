@@ -131,6 +131,8 @@ class Renderer {
   bool wide_bvh_ = false;   // traverses PackedScene::wide_nodes (CLPT_BVH_WIDE): use_wide_bvh
   TravStack stack_ = TravStack::Slot;  // resolved: never Auto
   size_t work_group_[2] = {0, 0};     // {0, 0}: the driver's choice
+  bool work_group_default_ = false;   // work_group_ is the device default, not configured
+  std::string work_group_source_;     // where a configured shape came from (for errors)
   bool wavefront_ = false;
   bool nee_loop_ = false;  // -DCLPT_NEE_LOOP (env CLPT_PT_NEE_LOOP=1)
   // The wavefront kernels (generate, extend, shade, shadow, accumulate, finish) and their buffers: path
