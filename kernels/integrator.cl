@@ -90,11 +90,13 @@ float3 escaped_radiance(__constant const RenderParams* params, const Lights* lig
  * Every piece that adds light returns its term instead of adding it, so both integrators add the
  * same terms in the same order. */
 
-/* The seeds of the hit filter (alpha blend) for each shadow ray of a vertex. */
-#define CLPT_SHADOW_SEED_SUN(s) hash_u32((s) + 0x2545f491u)
-#define CLPT_SHADOW_SEED_ENV(s) hash_u32((s) + 0x68bc21ebu)
-#define CLPT_SHADOW_SEED_PUNCTUAL(s) hash_u32((s) + 0x5bd1e995u)
-#define CLPT_SHADOW_SEED_EMISSIVE(s) hash_u32((s) + 0x1b873593u)
+/* The surface where `ray` hit (ray cone width cone_w there) and its material, textures read. */
+Material material_at(const SceneBuffers* scene, const Ray* ray, const Hit* hit, float cone_w, SurfaceHit* sh) {
+  *sh = surface_at(scene, hit->triangle, hit->u, hit->v, ray->direction, cone_w);
+  Material mat = scene->materials[sh->material];
+  material_evaluate(scene, sh, &mat);
+  return mat;
+}
 
 /* Emission found by a ray that hit an emissive surface, MIS-weighted against the emitter sampler
  * when the ray was BSDF-sampled (prev_bsdf_pdf > 0). */
@@ -171,11 +173,11 @@ float2 emitter_numbers(Sampler* smp) {
 }
 
 /* ---- Next-event estimation, one light type each ----
- * A light's sample (nee_sample_*) is a direction, the radiance arriving along it, its pdf and the
- * shadow ray; nee_evaluate weighs it by the BSDF (and MIS). nee_<light> does both: true when a
- * shadow ray is to be traced, with the ray and the term it adds when unoccluded (throughput
- * included). With -DCLPT_NEE_LOOP (env CLPT_PT_NEE_LOOP=1) trace_path runs the four lights through
- * one rolled loop instead: one BSDF evaluation and one shadow traversal in the code, not four. */
+ * A light's sample (nee_sample_*, nee_sample for light k) is a direction, the radiance arriving
+ * along it, its pdf and the shadow ray; nee_evaluate weighs it by the BSDF (and MIS) into the term
+ * the shadow ray adds when unoccluded (throughput included). The integrators loop over the four
+ * lights, unrolled (each light's code specialised) unless -DCLPT_NEE_LOOP (env CLPT_PT_NEE_LOOP=1)
+ * keeps the loop rolled: one BSDF evaluation and one shadow traversal in the code, not four. */
 typedef struct NeeSample {
   float3 wi;       /* unit direction towards the light */
   float3 le;       /* radiance arriving along wi (a delta light: its irradiance-like term) */
@@ -286,55 +288,8 @@ bool nee_sample_emissive(__constant const RenderParams* params, const SceneBuffe
 }
 #endif
 
-#ifdef CLPT_HAS_SUN
-bool nee_sun(__constant const RenderParams* params, const Material* mat, const SurfaceHit* sh,
-             float3 ng, float3 ns, float3 wo, float3 throughput, float2 u, Ray* shadow, float3* term) {
-  NeeSample s;
-  if (!nee_sample_sun(params, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
-    return false;
-  *shadow = s.shadow;
-  return true;
-}
-#endif
-
-#ifdef CLPT_HAS_ENVIRONMENT
-bool nee_env(__constant const RenderParams* params, const Lights* lights, const Material* mat,
-             const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float2 u,
-             Ray* shadow, float3* term) {
-  NeeSample s;
-  if (!nee_sample_env(lights, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
-    return false;
-  *shadow = s.shadow;
-  return true;
-}
-#endif
-
-#ifdef CLPT_HAS_PUNCTUAL
-bool nee_punctual(__constant const RenderParams* params, const Lights* lights, const Material* mat,
-                  const SurfaceHit* sh, float3 ng, float3 ns, float3 wo, float3 throughput, float u,
-                  Ray* shadow, float3* term) {
-  NeeSample s;
-  if (!nee_sample_punctual(params, lights, sh, ng, u, &s) || !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
-    return false;
-  *shadow = s.shadow;
-  return true;
-}
-#endif
-
-#ifdef CLPT_HAS_EMISSIVE
-bool nee_emissive(__constant const RenderParams* params, const SceneBuffers* scene, const Lights* lights,
-                  const Material* mat, const SurfaceHit* sh, float3 ng, float3 ns, float3 wo,
-                  float3 throughput, RayCone here, float u_pick, float2 u, Ray* shadow, float3* term) {
-  NeeSample s;
-  if (!nee_sample_emissive(params, scene, lights, sh, ng, here, u_pick, u, &s) ||
-      !nee_evaluate(params, mat, ns, wo, throughput, &s, term))
-    return false;
-  *shadow = s.shadow;
-  return true;
-}
-#endif
-
-/* Light k's sample (0 sun, 1 environment, 2 punctual, 3 emissive): the rolled loop's dispatch. */
+/* Light k's sample (0 sun, 1 environment, 2 punctual, 3 emissive; light types the kernel variant
+ * lacks give none). */
 bool nee_sample(uint k, __constant const RenderParams* params, const SceneBuffers* scene,
                 const Lights* lights, const SurfaceHit* sh, float3 ng, RayCone here, LightNumbers un,
                 float2 u_em, NeeSample* s) {
@@ -362,6 +317,14 @@ bool nee_sample(uint k, __constant const RenderParams* params, const SceneBuffer
 #endif
     default: return false;
   }
+}
+
+/* The hit filter's (alpha blend) seed for light k's shadow ray, from the vertex's two seeds. */
+uint shadow_seed(uint k, uint seed_sun, uint seed_light) {
+  return k == 0u   ? hash_u32(seed_sun + 0x2545f491u)
+         : k == 1u ? hash_u32(seed_sun + 0x68bc21ebu)
+         : k == 2u ? hash_u32(seed_light + 0x5bd1e995u)
+                   : hash_u32(seed_light + 0x1b873593u);
 }
 
 /* Continue the path: BSDF sampling, then Russian roulette from depth 2 (unbiased: survivors are
@@ -444,10 +407,9 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
 
     /* ---- Surface and material at the hit ---- */
     const float cone_w = cone.width + cone.spread * hit.t; /* camera and BSDF rays are unit */
-    SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
-    Material mat = scene->materials[sh.material];
-    material_evaluate(scene, &sh, &mat);
-    float3 wo = -ray.direction;
+    SurfaceHit sh;
+    Material mat = material_at(scene, &ray, &hit, cone_w, &sh);
+    const float3 wo = -ray.direction;
 #ifdef CLPT_HAS_EMISSIVE
     if (mat.flags & CLPT_MATERIAL_EMISSIVE)
       radiance += throughput * emission_found(params, tris, &mat, &sh, wo, &ray, &hit, prev_bsdf_pdf);
@@ -460,76 +422,27 @@ float4 trace_path(__constant const RenderParams* params, __global const ClptNode
     RayCone here;
     here.width = cone_w;
     here.spread = cone.spread;
-#ifdef CLPT_NEE_LOOP
-    {
-      /* All the light numbers first (the same dimensions as below), then one rolled loop. */
-      const LightNumbers un = light_numbers(&smp);
-      const float2 u_em = emitter_numbers(&smp);
-#pragma unroll 1
-      for (uint k = 0; k < 4u; ++k) {
-        NeeSample s;
-        float3 term;
-        if (!nee_sample(k, params, scene, lights, &sh, ng, here, un, u_em, &s) ||
-            !nee_evaluate(params, &mat, ns, wo, throughput, &s, &term))
-          continue;
-#ifdef CLPT_HIT_FILTER
-        filter.seed = k == 0u   ? CLPT_SHADOW_SEED_SUN(seed_sun)
-                      : k == 1u ? CLPT_SHADOW_SEED_ENV(seed_sun)
-                      : k == 2u ? CLPT_SHADOW_SEED_PUNCTUAL(seed_light)
-                                : CLPT_SHADOW_SEED_EMISSIVE(seed_light);
-        filter.cone = here;
-#endif
-        if (!intersect_any(nodes, tris, &s.shadow CLPT_TRACE_FILTER)) radiance += term;
-      }
-    }
-#else
+    /* Every light's numbers first (the emitter's are drawn last, so each light keeps its
+     * dimensions), then one shadow ray per light that contributes. */
     const LightNumbers un = light_numbers(&smp);
-    (void)un;
-    Ray shadow;
-    float3 term;
-    (void)shadow;
-    (void)term;
-#ifdef CLPT_HAS_SUN
-    if (nee_sun(params, &mat, &sh, ng, ns, wo, throughput, un.sun, &shadow, &term)) {
-#ifdef CLPT_HIT_FILTER
-      filter.seed = CLPT_SHADOW_SEED_SUN(seed_sun);
-      filter.cone = here;
-#endif
-      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
-    }
-#endif
-#ifdef CLPT_HAS_ENVIRONMENT
-    if (nee_env(params, lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term)) {
-#ifdef CLPT_HIT_FILTER
-      filter.seed = CLPT_SHADOW_SEED_ENV(seed_sun);
-      filter.cone = here;
-#endif
-      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
-    }
-#endif
-#ifdef CLPT_HAS_PUNCTUAL
-    if (nee_punctual(params, lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term)) {
-#ifdef CLPT_HIT_FILTER
-      filter.seed = CLPT_SHADOW_SEED_PUNCTUAL(seed_light);
-      filter.cone = here;
-#endif
-      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
-    }
-#endif
     const float2 u_em = emitter_numbers(&smp);
-    (void)u_em;
-#ifdef CLPT_HAS_EMISSIVE
-    if (nee_emissive(params, scene, lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
-                     &shadow, &term)) {
+#ifdef CLPT_NEE_LOOP
+#pragma unroll 1
+#else
+#pragma unroll
+#endif
+    for (uint k = 0; k < 4u; ++k) {
+      NeeSample s;
+      float3 term;
+      if (!nee_sample(k, params, scene, lights, &sh, ng, here, un, u_em, &s) ||
+          !nee_evaluate(params, &mat, ns, wo, throughput, &s, &term))
+        continue;
 #ifdef CLPT_HIT_FILTER
-      filter.seed = CLPT_SHADOW_SEED_EMISSIVE(seed_light);
+      filter.seed = shadow_seed(k, seed_sun, seed_light);
       filter.cone = here;
 #endif
-      if (!intersect_any(nodes, tris, &shadow CLPT_TRACE_FILTER)) radiance += term;
+      if (!intersect_any(nodes, tris, &s.shadow CLPT_TRACE_FILTER)) radiance += term;
     }
-#endif
-
-#endif
 
     /* ---- Continue the path: BSDF sampling and Russian roulette ---- */
     const float2 u_lobe_rr = sampler_next_2d(&smp);

@@ -219,7 +219,6 @@ uint wf_shade_path(__constant const RenderParams* params, const SceneBuffers* sc
   hit.triangle = as_uint(h4.w);
   bool alive = false;
   const uint slot0 = 4u * pid;
-  (void)slot0;
 
   do {
     if (hit.triangle == CLPT_INVALID_INDEX) {
@@ -230,10 +229,9 @@ uint wf_shade_path(__constant const RenderParams* params, const SceneBuffers* sc
     if (depth == 0) alpha = 1.0f;
 
     const float cone_w = cone.width + cone.spread * hit.t;
-    SurfaceHit sh = surface_at(scene, hit.triangle, hit.u, hit.v, ray.direction, cone_w);
-    Material mat = scene->materials[sh.material];
-    material_evaluate(scene, &sh, &mat);
-    float3 wo = -ray.direction;
+    SurfaceHit sh;
+    Material mat = material_at(scene, &ray, &hit, cone_w, &sh);
+    const float3 wo = -ray.direction;
 #ifdef CLPT_HAS_EMISSIVE
     if (mat.flags & CLPT_MATERIAL_EMISSIVE)
       radiance += throughput * emission_found(params, tris, &mat, &sh, wo, &ray, &hit, prev_bsdf_pdf);
@@ -245,37 +243,22 @@ uint wf_shade_path(__constant const RenderParams* params, const SceneBuffers* sc
     RayCone here;
     here.width = cone_w;
     here.spread = cone.spread;
-    (void)here;
-    const LightNumbers un = light_numbers(&smp);
-    (void)un;
-    Ray shadow;
-    float3 term;
-    (void)shadow;
-    (void)term;
     /* Each light's shadow ray is queued with its term (wf_shadow clears an occluded one). */
-#ifdef CLPT_HAS_SUN
-    if (nee_sun(params, &mat, &sh, ng, ns, wo, throughput, un.sun, &shadow, &term))
-      wf_queue_shadow(path, shadows, slot0 + 0u, &shadow, CLPT_SHADOW_SEED_SUN(seed_sun),
-                      here, term, &mask);
-#endif
-#ifdef CLPT_HAS_ENVIRONMENT
-    if (nee_env(params, lights, &mat, &sh, ng, ns, wo, throughput, un.env, &shadow, &term))
-      wf_queue_shadow(path, shadows, slot0 + 1u, &shadow, CLPT_SHADOW_SEED_ENV(seed_sun),
-                      here, term, &mask);
-#endif
-#ifdef CLPT_HAS_PUNCTUAL
-    if (nee_punctual(params, lights, &mat, &sh, ng, ns, wo, throughput, un.picks.x, &shadow, &term))
-      wf_queue_shadow(path, shadows, slot0 + 2u, &shadow,
-                      CLPT_SHADOW_SEED_PUNCTUAL(seed_light), here, term, &mask);
-#endif
+    const LightNumbers un = light_numbers(&smp);
     const float2 u_em = emitter_numbers(&smp);
-    (void)u_em;
-#ifdef CLPT_HAS_EMISSIVE
-    if (nee_emissive(params, scene, lights, &mat, &sh, ng, ns, wo, throughput, here, un.picks.y, u_em,
-                     &shadow, &term))
-      wf_queue_shadow(path, shadows, slot0 + 3u, &shadow,
-                      CLPT_SHADOW_SEED_EMISSIVE(seed_light), here, term, &mask);
+#ifdef CLPT_NEE_LOOP
+#pragma unroll 1
+#else
+#pragma unroll
 #endif
+    for (uint k = 0; k < 4u; ++k) {
+      NeeSample s;
+      float3 term;
+      if (nee_sample(k, params, scene, lights, &sh, ng, here, un, u_em, &s) &&
+          nee_evaluate(params, &mat, ns, wo, throughput, &s, &term))
+        wf_queue_shadow(path, shadows, slot0 + k, &s.shadow, shadow_seed(k, seed_sun, seed_light), here, term,
+                        &mask);
+    }
 
     const float2 u_lobe_rr = sampler_next_2d(&smp);
     const float2 u_dir = sampler_next_2d(&smp);

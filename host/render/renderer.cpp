@@ -33,6 +33,13 @@ constexpr size_t kCpuWorkGroupWidth = 64;
 // 8x8 work-groups renders 1.63x the t-near stack in the driver's work-groups.
 constexpr TravStack kGpuTravStack = TravStack::WhileWhile;
 constexpr uint32_t kGpuWorkGroup[2] = {8, 8};
+// Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each, structure of
+// arrays): an eighth of the device's memory, between 2^16 and 2^22 paths (1.5 GiB); bigger waves
+// spread the per-bounce launches and the host's read of the queue counts over more paths.
+// CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
+constexpr size_t kWavefrontPathsMin = size_t(1) << 16, kWavefrontPathsMax = size_t(1) << 22;
+constexpr size_t kWavefrontPathBytes = 192;
+constexpr size_t kWavefrontShadowBytes = 48;
 
 // An environment variable's value if it is one of `choices` (else an error; unset: nullptr).
 const char* env_choice(const char* name, std::initializer_list<const char*> choices) {
@@ -212,6 +219,27 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   // kernels/integrator.cl): one BSDF evaluation and one shadow traversal in the code, not four.
   const char* nee = env_choice("CLPT_PT_NEE_LOOP", {"0", "1"});
   nee_loop_ = nee && nee[0] == '1';
+  if (!wavefront_) return;
+  // The wavefront's paths in flight per chunk (CLPT_PT_WAVEFRONT_PATHS overrides the device's).
+  const clpt_device_info& info = queue_->device().info;
+  const uint64_t by_memory = info.global_memory_bytes / 8 / (kWavefrontPathBytes + 4 * kWavefrontShadowBytes);
+  wf_capacity_limit_ = size_t(std::clamp<uint64_t>(by_memory, kWavefrontPathsMin, kWavefrontPathsMax));
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_PATHS"); v && *v) {
+    char* end = nullptr;
+    const unsigned long long c = std::strtoull(v, &end, 10);
+    if (!end || *end || c == 0 || c > (1ull << 26))
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
+    wf_capacity_limit_ = size_t(c);
+  }
+  // The tail: once no more than this many paths are left, one launch finishes them (wf_finish).
+  // CLPT_PT_WAVEFRONT_TAIL=N sets it (0: every bounce a stage of its own); -1: 1/16 of a chunk.
+  wf_tail_ = -1;
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TAIL"); v && *v) {
+    char* end = nullptr;
+    wf_tail_ = std::strtoll(v, &end, 10);
+    if (!end || *end || wf_tail_ < 0)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TAIL=") + v + ": expected a path count ≥ 0");
+  }
 }
 
 void Renderer::build_kernel(uint32_t features) {
@@ -328,13 +356,6 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
 namespace {
 // The wavefront's one-dimensional launches: count work-items in groups of kWavefrontGroup.
 constexpr size_t kWavefrontGroup = 64;
-// Paths in flight per chunk (192 bytes of state and 4 × 48 bytes of shadow rays each, structure of
-// arrays): an eighth of the device's memory, between 2^16 and 2^22 paths (1.5 GiB); bigger waves
-// spread the per-bounce launches and the host's read of the queue counts over more paths.
-// CLPT_PT_WAVEFRONT_PATHS overrides it (tests use small chunks).
-constexpr size_t kWavefrontPathsMin = size_t(1) << 16, kWavefrontPathsMax = size_t(1) << 22;
-constexpr size_t kWavefrontPathBytes = 192;
-constexpr size_t kWavefrontShadowBytes = 48;
 
 void enqueue_1d(cl_command_queue q, cl_kernel k, size_t count, const char* what) {
   const size_t local = kWavefrontGroup;
@@ -349,25 +370,8 @@ void Renderer::launch_wavefront(uint32_t rows) {
   cl_command_queue q = queue_->queue();
   const size_t n = params_.sample_count;
   const size_t band_pixels = size_t(config_.width) * rows;
-  const clpt_device_info& info = queue_->device().info;
-  const uint64_t by_memory = info.global_memory_bytes / 8 / (kWavefrontPathBytes + 4 * kWavefrontShadowBytes);
-  size_t cap = size_t(std::clamp<uint64_t>(by_memory, kWavefrontPathsMin, kWavefrontPathsMax));
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_PATHS"); v && *v) {
-    char* end = nullptr;
-    const unsigned long long c = std::strtoull(v, &end, 10);
-    if (!end || *end || c == 0 || c > (1ull << 26))
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
-    cap = size_t(c);
-  }
-  // The tail: once no more than this many paths are left, one launch finishes them (wf_finish).
-  // CLPT_PT_WAVEFRONT_TAIL=N sets it (0: every bounce a stage of its own); default 1/16 of a chunk.
-  long long tail = -1;
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TAIL"); v && *v) {
-    char* end = nullptr;
-    tail = std::strtoll(v, &end, 10);
-    if (!end || *end || tail < 0)
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TAIL=") + v + ": expected a path count ≥ 0");
-  }
+  const size_t cap = wf_capacity_limit_;
+  const long long tail = wf_tail_;
   // Whole pixels per chunk (the accumulation adds a pixel's samples in order); at least one.
   const size_t chunk_pixels = std::min(band_pixels, std::max<size_t>(1, cap / n));
   const size_t need = chunk_pixels * n;

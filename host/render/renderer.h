@@ -140,7 +140,9 @@ class Renderer {
   // wavefront launch for wf_capacity_ paths.
   cl_kernel wf_kernels_[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
   DeviceBuffer wf_paths_, wf_shadows_, wf_queue_[2], wf_shadow_queue_, wf_counts_;
-  size_t wf_capacity_ = 0;
+  size_t wf_capacity_ = 0;        // allocated paths
+  size_t wf_capacity_limit_ = 0;  // paths per chunk at most (resolve_kernel_variant)
+  long long wf_tail_ = -1;        // CLPT_PT_WAVEFRONT_TAIL; -1: 1/16 of a chunk
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;
