@@ -212,8 +212,10 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   if (config_.wavefront >= 0) {
     wavefront_ = config_.wavefront != 0;
   } else {
+    // Unset: the wavefront on GPUs (an H100 renders 1.36-1.78x the single kernel's samples/s with
+    // it, tests/bench/RESULTS.md), the single kernel on CPUs (PoCL: 0.71-0.86x with the wavefront).
     const char* v = env_choice("CLPT_PT_WAVEFRONT", {"0", "1"});
-    wavefront_ = v && v[0] == '1';
+    wavefront_ = v ? v[0] == '1' : gpu;
   }
   // CLPT_PT_NEE_LOOP=1: the single kernel's four lights in one rolled loop (-DCLPT_NEE_LOOP,
   // kernels/integrator.cl): one BSDF evaluation and one shadow traversal in the code, not four.

@@ -36,7 +36,8 @@ struct RendererConfig {
   // =driver, the driver's choice) if set, else 8×8 on GPUs and 64×1 on CPUs (renderer.cpp).
   uint32_t work_group[2] = {0, 0};
   // The wavefront path tracer (kernels/wavefront.cl: one kernel per stage, queues between them)
-  // instead of the single kernel of kernels/integrator.cl; -1: env CLPT_PT_WAVEFRONT=1|0, else off.
+  // instead of the single kernel of kernels/integrator.cl; -1: env CLPT_PT_WAVEFRONT=1|0, else on
+  // GPUs and off on CPUs.
   int wavefront = -1;
 };
 

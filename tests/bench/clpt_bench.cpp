@@ -912,7 +912,7 @@ int main(int argc, char** argv) {
         {"ww16x8", "while-while, 16x8 groups", "whilewhile", "16x8", "binary"},
         {"ww16x16", "while-while, 16x16 groups", "whilewhile", "16x16", "binary"},
         {"ww4x4", "while-while, 4x4 groups", "whilewhile", "4x4", "binary"},
-        {"default", "default (Auto, unset work-group)", "", "", "binary"},
+        {"default", "default (GPU: wavefront; CPU: single kernel, 64x1)", "", "", "binary"},
         {"wide8x8", "wide BVH, 8x8 groups", "slot", "8x8", "wide"},
         {"widegreedy", "wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
         {"wf-ww", "wavefront, while-while", "whilewhile", "wavefront", "binary"},
@@ -928,7 +928,11 @@ int main(int argc, char** argv) {
         {"ww8x8-r96", "while-while, 8x8 groups, at most 96 registers", "whilewhile", "8x8", "binary",
          "-cl-nv-maxrregcount=96"},
         {"wf-ww-r64", "wavefront, while-while, at most 64 registers", "whilewhile", "wavefront", "binary",
-         "-cl-nv-maxrregcount=64"}};
+         "-cl-nv-maxrregcount=64"},
+        {"wf-ww-r96", "wavefront, while-while, at most 96 registers", "whilewhile", "wavefront", "binary",
+         "-cl-nv-maxrregcount=96"},
+        {"wf-ww-r128", "wavefront, while-while, at most 128 registers", "whilewhile", "wavefront", "binary",
+         "-cl-nv-maxrregcount=128"}};
     std::vector<Variant> variants;
     for (const Variant& v : all_variants)
       if ((gpu || std::strncmp(v.options, "-cl-nv", 6) != 0) && (o.stack_variants.empty() || ("," + o.stack_variants + ",").find("," + std::string(v.key) + ",") != std::string::npos))
@@ -965,7 +969,9 @@ int main(int argc, char** argv) {
         // "wavefront": the wavefront kernels (kernels/wavefront.cl), their own 1D launches.
         // "wavefront-notail": every bounce a stage of its own (CLPT_PT_WAVEFRONT_TAIL=0).
         const bool wavefront = std::strncmp(variants[v].work_group, "wavefront", 9) == 0;
-        setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
+        // "default": the renderer's own choice (the wavefront on GPUs, the single kernel on CPUs).
+        if (std::strcmp(variants[v].key, "default") == 0) unsetenv("CLPT_PT_WAVEFRONT");
+        else setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
         if (std::strcmp(variants[v].work_group, "wavefront-notail") == 0) setenv("CLPT_PT_WAVEFRONT_TAIL", "0", 1);
         else unsetenv("CLPT_PT_WAVEFRONT_TAIL");
         if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
