@@ -17,7 +17,8 @@
 # $OUT gets summary.md (everything measured), logs.tar.gz and the two renders.
 #
 # CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
-# work can be split over several 10-minute calls:
+# work can be split over several 10-minute calls; CLPT_GPU_DEADLINE (default 560 s) caps the whole
+# script, every step's timeout cut to the time left:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
 #   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all; CLPT_GPU_BENCH_TIMEOUT, default
 #           240 s; CLPT_GPU_FEATURE_SCENES: --feature-scenes) and clpt_trace_bench on each of
@@ -40,7 +41,7 @@
 #   hostile the hostile-ray stress tests on NVIDIA, failures in full
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
 #           CLPT_GPU_STRESS_TIMEOUT, default 420 s; CLPT_GPU_STRESS_FILTER: a --gtest_filter, e.g.
-#           'Degenerate.*:Scale.*' for the rendered paths without the host-checked ray sections)
+#           'Degenerate.*:Scale*' for the rendered paths without the host-checked ray sections)
 set -uo pipefail
 debs=$(realpath "${1:?DEBS_DIR}")
 shared=$(realpath "${2:?SHARED_DIR}")
@@ -55,6 +56,16 @@ summary=$out/summary.md
 note() { echo "$*" | tee -a "$summary"; }
 sections=" ${CLPT_GPU_SECTIONS:-ctest bench pt multi} "
 want() { [[ "$sections" == *" $1 "* ]]; }
+# The whole script ends within CLPT_GPU_DEADLINE seconds (default 560, inside the device tool's
+# 10-minute call): every step's timeout is capped by the time left, so a call that runs out still
+# writes its summary, and a cut step shows as exit 124.
+script_start=$(date +%s)
+deadline=${CLPT_GPU_DEADLINE:-560}
+cap() {
+  local left=$(( deadline - ($(date +%s) - script_start) - 10 ))
+  (( left < 1 )) && left=1
+  (( $1 < left )) && echo "$1" || echo "$left"
+}
 helmet=$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf
 hdr=$shared/scenes/HDRI/courtyard.hdr
 
@@ -90,7 +101,7 @@ rc=0
 if want ctest; then
 t0=$(date +%s)
 # Device B of the equivalence tests: PoCL on this machine's CPUs (NVIDIA vs PoCL Z-test).
-CLPT_TEST_DEVICE_B=cpu ctest --test-dir "$build" -j 8 --timeout 300 --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
+CLPT_TEST_DEVICE_B=cpu timeout $(cap 480) ctest --test-dir "$build" -j 8 --timeout $(cap 300) --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
 rc=$?
 note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
@@ -100,18 +111,18 @@ fi
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
-  timeout "${CLPT_GPU_BENCH_TIMEOUT:-240}" "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
+  timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   # CLPT_GPU_TRACE=0 skips the traversal benchmark (a call that only wants clpt_bench's sections).
   if [ "${CLPT_GPU_TRACE:-1}" != 0 ]; then
-    "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+    timeout $(cap 240) "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
     rc_=$?; note ""; note "### clpt_trace_bench --device $dev (exit $rc_)"; cat "$out/logs/trace-$dev.md" >> "$summary"
   fi
-  "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
+  timeout $(cap 60) "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
     --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
 done
@@ -119,7 +130,7 @@ done
 # CLPT_GPU_PT_BVH (default "binary") lists the BVH layouts to run it with (binary, wide: CLPT_BVH).
 if want pt; then
 for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
-  CLPT_BVH=$bvh timeout 200 "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt \
+  CLPT_BVH=$bvh timeout $(cap 200) "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only pt \
     > "$out/logs/bench-pt-$bvh.md" 2>&1
   rc_=$?; note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $rc_)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
 done
@@ -131,7 +142,7 @@ if want compile; then
   n=0
   for run in "0 - both" "1 - mega" "0 -cl-nv-opt-level=1 mega"; do
     set -- $run; n=$((n + 1)); opts=$2; [ "$opts" = - ] && opts=
-    CLPT_PT_NEE_LOOP=$1 CLPT_KERNEL_OPTIONS=$opts CLPT_BENCH_BUILD_KERNELS=$3 CUDA_CACHE_DISABLE=1 timeout 240 \
+    CLPT_PT_NEE_LOOP=$1 CLPT_KERNEL_OPTIONS=$opts CLPT_BENCH_BUILD_KERNELS=$3 CUDA_CACHE_DISABLE=1 timeout $(cap 240) \
       "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --only build > "$out/logs/bench-compile-$n.md" 2>&1
     rc_=$?; note ""; note "### CLPT_PT_NEE_LOOP=$1 CLPT_KERNEL_OPTIONS='$opts' CUDA_CACHE_DISABLE=1 clpt_bench --only build (exit $rc_)"
     grep -E '^\|' "$out/logs/bench-compile-$n.md" >> "$summary"
@@ -139,7 +150,7 @@ if want compile; then
   # ptxas's registers, spills and stack per kernel (-cl-nv-verbose), the helmet under the HDRI
   # (the render kernel, then the wavefront kernels).
   for wf in 0 1; do
-    CLPT_PT_WAVEFRONT=$wf CLPT_KERNEL_OPTIONS=-cl-nv-verbose CLPT_KERNEL_LOG=1 timeout 120 "$build/host/clpt" render \
+    CLPT_PT_WAVEFRONT=$wf CLPT_KERNEL_OPTIONS=-cl-nv-verbose CLPT_KERNEL_LOG=1 timeout $(cap 120) "$build/host/clpt" render \
       "$helmet" --hdri "$hdr" --device nvidia --width 64 --height 64 --spp 1 --cache-dir '' -o /tmp/clpt-gpu-nv.exr \
       > "$out/logs/ptxas-wf$wf.log" 2>&1
     rc_=$?; note ""; note "ptxas, CLPT_PT_WAVEFRONT=$wf (exit $rc_):"; note '```'
@@ -147,7 +158,7 @@ if want compile; then
   done
 fi
 if want stack; then
-  timeout "${CLPT_GPU_STACK_TIMEOUT:-420}" "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
+  timeout $(cap "${CLPT_GPU_STACK_TIMEOUT:-420}") "$build/tests/bench/clpt_bench" --device nvidia --shared "$shared" --seconds 3 --only stack \
     ${CLPT_GPU_STACK_VARIANTS:+--stack-variants "$CLPT_GPU_STACK_VARIANTS"} \
     > "$out/logs/bench-stack.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device nvidia --only stack (exit $rc_)"; cat "$out/logs/bench-stack.md" >> "$summary"
@@ -158,7 +169,7 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
   note ""; note "### Peer: Mitsuba 3 cuda_ad_rgb vs clpt, 1920x1080, max depth 65"
   for sc in CornellBox/CornellBox.gltf DamagedHelmetGrid/DamagedHelmetGrid.gltf; do
     [ -f "$shared/scenes/$sc" ] || continue
-    PYTHONPATH=$site CLPT_MITSUBA_VARIANT=cuda_ad_rgb timeout 150 python3 "$src/tests/gpu/mitsuba_peer.py" \
+    PYTHONPATH=$site CLPT_MITSUBA_VARIANT=cuda_ad_rgb timeout $(cap 150) python3 "$src/tests/gpu/mitsuba_peer.py" \
       "$shared/scenes/$sc" --width 1920 --height 1080 --max-depth 65 --spp 16 --calls 8 \
       > "$out/logs/peer-mitsuba-${sc%%/*}.log" 2>&1
     note "mitsuba $sc (exit $?): $(tail -1 "$out/logs/peer-mitsuba-${sc%%/*}.log")"
@@ -166,7 +177,7 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
     for run in "0 sobol" "0 independent" "1 independent"; do
       set -- $run
       log="$out/logs/peer-clpt-${sc%%/*}-$2-wf$1.log"
-      CLPT_PT_WAVEFRONT=$1 timeout 120 "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 \
+      CLPT_PT_WAVEFRONT=$1 timeout $(cap 120) "$build/host/clpt" render "$shared/scenes/$sc" --device nvidia --width 1920 \
         --height 1080 --max-depth 65 --spp 256 --sampler $2 -o /tmp/clpt-gpu-peer.exr > "$log" 2>&1
       note "clpt $sc --sampler $2, CLPT_PT_WAVEFRONT=$1 (exit $?): $(grep -E 'rendered' "$log" | tail -1)"
     done
@@ -174,7 +185,7 @@ if want peer && [ -n "${CLPT_GPU_MITSUBA:-}" ]; then
 fi
 # Traversal variants (issue #3): every variant of clpt_trace_bench on NVIDIA, hits checked.
 if want variants; then
-  timeout 240 "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all --reps 3 "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+  timeout $(cap 240) "$build/tests/bench/clpt_trace_bench" --device nvidia --variants all --reps 3 "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
     "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
   rc_=$?; note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $rc_)"; cat "$out/logs/variants.md" >> "$summary"
@@ -183,7 +194,7 @@ fi
 if want leaf; then
   note ""; note "### clpt_trace_bench --device nvidia --leaf N (BVH leaf size)"
   for n in 1 2 4 8; do
-    timeout 120 "$build/tests/bench/clpt_trace_bench" --device nvidia --leaf $n --reps 3 \
+    timeout $(cap 120) "$build/tests/bench/clpt_trace_bench" --device nvidia --leaf $n --reps 3 \
       --variants base,persistent_tnear,whilewhile,wide "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/leaf-$n.md" 2>&1
     rc_=$?; note ""; note "--leaf $n (exit $rc_):"; grep -E '^\| (Damaged|base|persistent|whilewhile|wide)' "$out/logs/leaf-$n.md" >> "$summary"
@@ -194,7 +205,7 @@ fi
 if want widek; then
   note ""; note "### clpt_trace_bench --device nvidia --wide-children K (wide node width)"
   for k in 8 4; do
-    timeout 150 "$build/tests/bench/clpt_trace_bench" --device nvidia --wide-children $k --reps 3 --work \
+    timeout $(cap 150) "$build/tests/bench/clpt_trace_bench" --device nvidia --wide-children $k --reps 3 --work \
       --variants base,wide,wide_scalar,wide_bitloop,wide_rayspace_bitloop "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/widek-$k.md" 2>&1
     rc_=$?; note ""; note "--wide-children $k (exit $rc_):"; grep -E '^\| ' "$out/logs/widek-$k.md" >> "$summary"
@@ -205,7 +216,7 @@ fi
 if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
   note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
   for devs in nvidia cpu nvidia,cpu; do
-    timeout 60 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
+    timeout $(cap 60) "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
       --max-depth 8 --spp 100000 --time 10 -o "/tmp/clpt-gpu-multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
     rc_=$?; note ""; note "--device $devs (exit $rc_):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
@@ -218,7 +229,7 @@ if want ab && [ -n "${CLPT_GPU_AB_KERNELS:-}" ]; then
   note ""; note "### Kernel A/B on NVIDIA: $CLPT_GPU_AB_KERNELS against this tree's kernels/ ($src/kernels)"
   for round in 1 2; do
     for k in $CLPT_GPU_AB_KERNELS "$src/kernels"; do
-      CLPT_KERNEL_DIR=$k timeout 120 "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
+      CLPT_KERNEL_DIR=$k timeout $(cap 120) "$build/host/clpt" render "$helmet" --hdri "$hdr" --device nvidia --width 1920 \
         --height 1080 --max-depth 8 --spp 100000 --time 4 -o /tmp/clpt-gpu-ab.exr > "$out/logs/ab.log" 2>&1
       note "$k (exit $?): $(grep rendered "$out/logs/ab.log" | tail -1)"
     done
@@ -227,7 +238,7 @@ fi
 # The hostile-ray tests alone on NVIDIA, their failures in full (the summary has no room for the
 # whole ctest log).
 if want hostile; then
-  CLPT_TEST_DEVICE=nvidia timeout 120 "$build/tests/stress/test_stress" --gtest_filter='HostileRays.*' > "$out/logs/hostile.log" 2>&1
+  CLPT_TEST_DEVICE=nvidia timeout $(cap 120) "$build/tests/stress/test_stress" --gtest_filter='HostileRays.*' > "$out/logs/hostile.log" 2>&1
   rc_=$?; note ""; note "### HostileRays.* on NVIDIA (exit $rc_)"
   note '```'; grep -E -A8 'Failure|^\[  (PASSED|FAILED|  OK) ' "$out/logs/hostile.log" | head -80 >> "$summary"; note '```'
 fi
@@ -235,12 +246,14 @@ fi
 if want stress; then
   t0=$(date +%s)
   CLPT_STRESS_LONG=1 CLPT_STRESS_LONG_FACTOR=${CLPT_GPU_STRESS_FACTOR:-8} CLPT_TEST_DEVICE=nvidia \
-    timeout "${CLPT_GPU_STRESS_TIMEOUT:-420}" "$build/tests/stress/test_stress" \
+    timeout $(cap "${CLPT_GPU_STRESS_TIMEOUT:-420}") "$build/tests/stress/test_stress" \
     ${CLPT_GPU_STRESS_FILTER:+--gtest_filter="$CLPT_GPU_STRESS_FILTER"} > "$out/logs/stress-long.log" 2>&1
   rc_=$?; note ""; note "### Stress long run on NVIDIA, factor ${CLPT_GPU_STRESS_FACTOR:-8} (exit $rc_, $(( $(date +%s) - t0 )) s)"
   note '```'; grep -E '^\[  (PASSED|FAILED) |^\[==========\]|in all|rays|paths|self-hit|leak' "$out/logs/stress-long.log" | tail -40 >> "$summary"; note '```'
   tail -c 300000 "$out/logs/stress-long.log" > "$out/stress-long.log"
 fi
+note ""
+note "run.sh: $(( $(date +%s) - script_start )) s in all (CLPT_GPU_DEADLINE $deadline s: a step that ran into it shows exit 124)"
 # The device tool brings back at most 8 files of at most 16 MiB: the summary, the renders and one
 # archive of logs (1080p images are written under /tmp, not into it; logs are cut to their last MiB).
 for f in "$out"/logs/*; do [ -f "$f" ] && [ "$(stat -c %s "$f")" -gt 1048576 ] && { tail -c 1048576 "$f" > "$f.tail" && mv "$f.tail" "$f"; }; done
