@@ -2,7 +2,7 @@
  * stage for a whole wave of paths (Laine, Karras & Aila 2013, "Megakernels considered harmful"):
  *
  *   wf_generate    camera rays for the wave's paths (pixel-major: path p is sample p % n of the
- *                  chunk's pixel p / n), every path in the first queue;
+ *                  chunk's pixel p / n, pixels row by row or in tiles), every path in the first queue;
  *   wf_extend      the closest hit of each queued path's ray;
  *   wf_shade       emission, next-event estimation (one shadow ray per light type, queued with its
  *                  contribution), BSDF sampling and Russian roulette; survivors go to the next queue;
@@ -16,8 +16,9 @@
  * contracted multiply-adds (tests/unit/test_multi_device.cpp). A shadow ray's contribution is added
  * when the path is next shaded, or at accumulation if the path ended, which is the order in which
  * trace_path adds it. The per-vertex pieces (emission, the four lights' next-event estimation, BSDF
- * continuation) are integrator.cl's, shared with trace_path; only the order of work differs. An
- * opt-in variant while it is measured against the single kernel (tests/bench/RESULTS.md). */
+ * continuation) are integrator.cl's, shared with trace_path; only the order of work differs. The
+ * GPU default (on an H100 1.36-1.78x the single kernel's samples/s, tests/bench/RESULTS.md); CPUs
+ * run the single kernel. */
 #define CLPT_WAVEFRONT_PROGRAM /* integrator.cl's functions without its render kernel */
 #include "integrator.cl"
 
@@ -95,13 +96,40 @@ WfPath wf_path(__global float4* base, uint stride, uint p) {
   return r;
 }
 
-/* The chunk's path p: pixel (band pixel pixel_begin + p / sample_count), sample p % sample_count. */
+/* The band pixel of the chunk's q-th pixel. tile ≤ 1: row-major, pixel_begin + q. tile > 1: in
+ * tiles of tile × tile pixels (narrower at the right edge), left to right, in strips of tile rows
+ * (the last one lower), so that a work-group's paths start from neighbouring pixels in both
+ * directions; the host then gives whole rows (pixel_begin and pixel_count multiples of the width)
+ * from a row that starts a strip. Either way a bijection of [0, pixel_count) onto the chunk. */
+uint wf_band_pixel(uint width, uint pixel_begin, uint pixel_count, uint tile, uint q) {
+  if (tile <= 1u) return pixel_begin + q;
+  const uint rows = pixel_count / width;
+  const uint strip = q / (tile * width);
+  const uint h = min(tile, rows - strip * tile); /* this strip's rows */
+  uint o = q - strip * tile * width;
+  const uint across = width / tile; /* whole tiles across the strip */
+  uint x, y;
+  if (o < across * tile * h) {
+    const uint t = o / (tile * h);
+    const uint r = o - t * tile * h;
+    x = t * tile + r % tile;
+    y = r / tile;
+  } else {
+    const uint rest = width - across * tile; /* the narrower tile at the right edge */
+    o -= across * tile * h;
+    x = across * tile + o % rest;
+    y = o / rest;
+  }
+  return pixel_begin + (strip * tile + y) * width + x;
+}
+
+/* The chunk's path p: sample p % sample_count of the chunk's pixel p / sample_count (wf_band_pixel). */
 __kernel void wf_generate(WF_SCENE_PARAMS, __global float4* paths, uint stride, __global uint* queue,
-                          uint pixel_begin, uint path_count) {
+                          uint pixel_begin, uint path_count, uint pixel_count, uint tile) {
   const uint p = (uint)get_global_id(0);
   if (p >= path_count) return;
   WF_SCENE_SETUP;
-  const uint band_pixel = pixel_begin + p / params->sample_count;
+  const uint band_pixel = wf_band_pixel(params->width, pixel_begin, pixel_count, tile, p / params->sample_count);
   const uint px = band_pixel % params->width;
   const uint py = params->row_begin + band_pixel / params->width;
   Sampler smp = sampler_start(params->seed, py * params->width + px,
@@ -365,7 +393,7 @@ __kernel void wf_finish(WF_SCENE_PARAMS, __global float4* paths, uint stride,
 /* The chunk's pixels: each one's sample_count paths, in sample order, into the film. */
 __kernel void wf_accumulate(WF_SCENE_PARAMS, __global float4* paths, uint stride, uint pixel_begin,
                             uint pixel_count, __global float4* film_sum, __global uint* film_count,
-                            __global uint* nonfinite_count) {
+                            __global uint* nonfinite_count, uint tile) {
   const uint i = (uint)get_global_id(0);
   if (i >= pixel_count) return;
   (void)nodes;
@@ -393,7 +421,7 @@ __kernel void wf_accumulate(WF_SCENE_PARAMS, __global float4* paths, uint stride
     for (uint k = 0; k < 4u; ++k) radiance += xyz(WF_AT(path, WF_PENDING + k));
     sum += finite_sample((float4)(radiance, WF_AT(path, WF_THROUGHPUT).w), &nonfinite);
   }
-  const uint band_pixel = pixel_begin + i;
+  const uint band_pixel = wf_band_pixel(params->width, pixel_begin, pixel_count, tile, i);
   const uint pixel = (params->row_begin + band_pixel / params->width) * params->width + band_pixel % params->width;
   film_sum[pixel] += sum;
   film_count[pixel] += n;

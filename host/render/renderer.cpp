@@ -233,6 +233,16 @@ void Renderer::resolve_kernel_variant(bool gpu) {
       fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
     wf_capacity_limit_ = size_t(c);
   }
+  // CLPT_PT_WAVEFRONT_TILE=T: each chunk's pixels in tiles of T×T (wf_band_pixel), so that a
+  // work-group's paths start from neighbouring pixels in both directions; unset or 0: row by row.
+  wf_tile_ = 0;
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TILE"); v && *v) {
+    char* end = nullptr;
+    const long t = std::strtol(v, &end, 10);
+    if (!end || *end || t < 0 || t > 64)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TILE=") + v + ": expected 0…64");
+    wf_tile_ = uint32_t(t);
+  }
   // The tail: once no more than this many paths are left, one launch finishes them (wf_finish).
   // CLPT_PT_WAVEFRONT_TAIL=N sets it (0: every bounce a stage of its own); -1: 1/16 of a chunk.
   wf_tail_ = -1;
@@ -375,7 +385,15 @@ void Renderer::launch_wavefront(uint32_t rows) {
   const size_t cap = wf_capacity_limit_;
   const long long tail = wf_tail_;
   // Whole pixels per chunk (the accumulation adds a pixel's samples in order); at least one.
-  const size_t chunk_pixels = std::min(band_pixels, std::max<size_t>(1, cap / n));
+  size_t chunk_pixels = std::min(band_pixels, std::max<size_t>(1, cap / n));
+  // Pixels in tiles (CLPT_PT_WAVEFRONT_TILE, kernels/wavefront.cl wf_band_pixel) need chunks of
+  // whole strips of tile rows (the band's last chunk then holds whole rows); else row by row.
+  cl_uint tile = 0;
+  if (wf_tile_ > 1) {
+    const size_t strip = size_t(wf_tile_) * config_.width;
+    if (chunk_pixels >= strip) chunk_pixels = chunk_pixels / strip * strip;
+    if (chunk_pixels >= strip || chunk_pixels == band_pixels) tile = cl_uint(wf_tile_);
+  }
   const size_t need = chunk_pixels * n;
   if (need > wf_capacity_) {
     wf_paths_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, need * kWavefrontPathBytes, nullptr, "wavefront path states");
@@ -420,6 +438,8 @@ void Renderer::launch_wavefront(uint32_t rows) {
   set(accumulate, "wf_accumulate", 21, sizeof(cl_mem), &film_sum);
   set(accumulate, "wf_accumulate", 22, sizeof(cl_mem), &film_count);
   set(accumulate, "wf_accumulate", 23, sizeof(cl_mem), &nonfinite);
+  set(accumulate, "wf_accumulate", 24, sizeof(cl_uint), &tile);
+  set(generate, "wf_generate", 23, sizeof(cl_uint), &tile);
   set(shade, "wf_shade", 22, sizeof(cl_mem), &shadows);
   set(shade, "wf_shade", 23, sizeof(cl_mem), &squeue);
   set(shade, "wf_shade", 24, sizeof(cl_mem), &counts);
@@ -433,6 +453,7 @@ void Renderer::launch_wavefront(uint32_t rows) {
     set(generate, "wf_generate", 19, sizeof(cl_mem), &queue_in);
     set(generate, "wf_generate", 20, sizeof(cl_uint), &pixel_begin);
     set(generate, "wf_generate", 21, sizeof(cl_uint), &count);
+    set(generate, "wf_generate", 22, sizeof(cl_uint), &pixels);
     enqueue_1d(q, generate, count, "launching wf_generate");
     // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
     const cl_uint tail_paths = cl_uint(tail >= 0 ? std::min<long long>(tail, count) : count / 16);

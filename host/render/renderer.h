@@ -144,6 +144,7 @@ class Renderer {
   size_t wf_capacity_ = 0;        // allocated paths
   size_t wf_capacity_limit_ = 0;  // paths per chunk at most (resolve_kernel_variant)
   long long wf_tail_ = -1;        // CLPT_PT_WAVEFRONT_TAIL; -1: 1/16 of a chunk
+  uint32_t wf_tile_ = 0;          // CLPT_PT_WAVEFRONT_TILE; 0: pixels row by row
   DeviceBuffer film_sum_, film_count_;
   DeviceBuffer nonfinite_;  // one uint: samples the kernel dropped as non-finite since the last reset
   uint32_t samples_ = 0;

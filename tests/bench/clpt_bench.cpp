@@ -931,6 +931,10 @@ int main(int argc, char** argv) {
          "-cl-nv-maxrregcount=64"},
         {"wf-ww-r96", "wavefront, while-while, at most 96 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=96"},
+        {"wf-ww-tile8", "wavefront, while-while, pixels in 8x8 tiles", "whilewhile", "wavefront-tile8", "binary"},
+        {"wf-ww-tile4", "wavefront, while-while, pixels in 4x4 tiles", "whilewhile", "wavefront-tile4", "binary"},
+        {"wf-ww-loop", "wavefront, while-while, lights in one loop", "whilewhile", "wavefront", "binary",
+         "-DCLPT_NEE_LOOP"},
         {"wf-ww-r128", "wavefront, while-while, at most 128 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=128"}};
     std::vector<Variant> variants;
@@ -974,6 +978,10 @@ int main(int argc, char** argv) {
         else setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
         if (std::strcmp(variants[v].work_group, "wavefront-notail") == 0) setenv("CLPT_PT_WAVEFRONT_TAIL", "0", 1);
         else unsetenv("CLPT_PT_WAVEFRONT_TAIL");
+        // "wavefront-tileT": each chunk's pixels in T×T tiles (CLPT_PT_WAVEFRONT_TILE).
+        if (std::strncmp(variants[v].work_group, "wavefront-tile", 14) == 0)
+          setenv("CLPT_PT_WAVEFRONT_TILE", variants[v].work_group + 14, 1);
+        else unsetenv("CLPT_PT_WAVEFRONT_TILE");
         if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
@@ -983,6 +991,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_PT_WORKGROUP");
       unsetenv("CLPT_PT_WAVEFRONT");
       unsetenv("CLPT_PT_WAVEFRONT_TAIL");
+      unsetenv("CLPT_PT_WAVEFRONT_TILE");
       unsetenv("CLPT_KERNEL_OPTIONS");
       const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));

@@ -4,7 +4,7 @@
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
 //                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
-//                    [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] SCENE...
+//                    [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T] SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -22,6 +22,9 @@
 // `--work`: also the host twins' traversal work per ray (nodes visited, triangles tested; every 16th
 // ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
 // it is that device's cost per node and triangle.
+//
+// `--tile T`: the pixels (so every ray set) in T×T tiles, left to right in strips of T rows, as a
+// renderer issues them in tiled work-groups, instead of row by row (the default).
 //
 // Ray sets: primary (the scene camera, one ray per pixel centre), shadow (any-hit, from the primary
 // hit points towards the sun direction or (0.4, 1, 0.6)), incoherent (closest-hit, cosine-
@@ -218,7 +221,7 @@ int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work]\n"
+               "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T]\n"
                "                        SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
@@ -237,6 +240,7 @@ int main(int argc, char** argv) {
   bool have_custom = false;
   clpt::BvhBuildSettings bvh_settings;
   bool work = false;
+  uint32_t tile = 0;
   uint32_t wide_children = 8;
   clpt::WideCollapse collapse = clpt::WideCollapse::Sah;
   for (int i = 1; i < argc; ++i) {
@@ -247,6 +251,11 @@ int main(int argc, char** argv) {
     else if ((a == "--reps" || a == "--repeat") && i + 1 < argc) reps = std::atoi(argv[++i]), reps_given = true;
     else if (a == "--quick") quick = true;
     else if (a == "--work") work = true;
+    else if (a == "--tile" && i + 1 < argc) {
+      const int n = std::atoi(argv[++i]);
+      if (n < 0 || n > 64) return usage();
+      tile = uint32_t(n);
+    }
     else if (a == "--collapse" && i + 1 < argc) {
       const std::string c = argv[++i];
       if (c != "greedy" && c != "sah") return usage();
@@ -311,6 +320,7 @@ int main(int argc, char** argv) {
     std::printf("binary BVH leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
                 "(--wide-children), collapsed %s (--collapse)\n\n",
                 bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily");
+    if (tile > 1) std::printf("rays in %ux%u pixel tiles (--tile)\n\n", tile, tile);
     if (variants.size() > 1) {
       std::printf("variants:");
       for (const Variant& v : variants)
@@ -352,13 +362,20 @@ int main(int argc, char** argv) {
       Camera cam = clpt::make_camera(scene.camera, width, height);
       std::vector<RayRecord> primary;
       primary.reserve(size_t(width) * height);
-      for (uint32_t y = 0; y < height; ++y)
-        for (uint32_t x = 0; x < width; ++x) {
-          float sx = (2.0f * (x + 0.5f) / width - 1.0f) * cam.aspect * cam.tan_half_fov_y;
-          float sy = (1.0f - 2.0f * (y + 0.5f) / height) * cam.tan_half_fov_y;
-          glm::vec3 d = glm::normalize(v3(cam.forward) + sx * v3(cam.right) + sy * v3(cam.up));
-          primary.push_back(RayRecord{cam.position, clpt_float4{d.x, d.y, d.z, INFINITY}});
-        }
+      // Row by row, or (--tile) tile by tile: strips of T rows, each T×T tile's rows in turn.
+      const uint32_t tile_h = tile > 1 ? tile : 1, tile_w = tile > 1 ? tile : width;
+      std::vector<std::pair<uint32_t, uint32_t>> pixels;
+      pixels.reserve(size_t(width) * height);
+      for (uint32_t y0 = 0; y0 < height; y0 += tile_h)
+        for (uint32_t x0 = 0; x0 < width; x0 += tile_w)
+          for (uint32_t y = y0; y < std::min(height, y0 + tile_h); ++y)
+            for (uint32_t x = x0; x < std::min(width, x0 + tile_w); ++x) pixels.emplace_back(x, y);
+      for (const auto& [x, y] : pixels) {
+        float sx = (2.0f * (x + 0.5f) / width - 1.0f) * cam.aspect * cam.tan_half_fov_y;
+        float sy = (1.0f - 2.0f * (y + 0.5f) / height) * cam.tan_half_fov_y;
+        glm::vec3 d = glm::normalize(v3(cam.forward) + sx * v3(cam.right) + sy * v3(cam.up));
+        primary.push_back(RayRecord{cam.position, clpt_float4{d.x, d.y, d.z, INFINITY}});
+      }
       std::vector<RayRecord> shadow, bounce;
       size_t hits = 0;
       Traced ref_p, ref_s, ref_b;

@@ -115,9 +115,10 @@ want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
     ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
-  # CLPT_GPU_TRACE=0 skips the traversal benchmark (a call that only wants clpt_bench's sections).
+  # CLPT_GPU_TRACE=0 skips the traversal benchmark (a call that only wants clpt_bench's sections);
+  # CLPT_GPU_TRACE_ARGS adds options to it (e.g. "--tile 8 --variants base,whilewhile").
   if [ "${CLPT_GPU_TRACE:-1}" != 0 ]; then
-    timeout $(cap 240) "$build/tests/bench/clpt_trace_bench" --device "$dev" "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
+    timeout $(cap 240) "$build/tests/bench/clpt_trace_bench" --device "$dev" ${CLPT_GPU_TRACE_ARGS:-} "$shared/scenes/DamagedHelmet/DamagedHelmet.cam.gltf" \
       "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
       "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-$dev.md" 2>&1
     rc_=$?; note ""; note "### clpt_trace_bench --device $dev (exit $rc_)"; cat "$out/logs/trace-$dev.md" >> "$summary"

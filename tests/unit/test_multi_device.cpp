@@ -306,6 +306,26 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   EXPECT_EQ(wave.counts, chunked.counts);
   // Adaptive launches group the samples differently (1 spp a launch at first): equal up to rounding.
   expect_same_samples(wave, chunked_bands, kSpp);
+  // Pixels in 5×5 tiles (CLPT_PT_WAVEFRONT_TILE): 32 = 6·5 + 2, so a narrower tile at the right
+  // edge and a lower last strip. One chunk, chunks of two strips (700 paths: 350 pixels, cut to
+  // 320) ending in a 2-row chunk, and 3-pixel chunks (row by row then): the same samples, added
+  // in the same order, so the same film bit for bit. One row a launch: equal up to rounding.
+  setenv("CLPT_PT_WAVEFRONT_TILE", "5", 1);
+  const Film tiled = render(1, false);
+  setenv("CLPT_PT_WAVEFRONT_PATHS", "700", 1);
+  const Film tiled_strips = render(1, false);
+  setenv("CLPT_PT_WAVEFRONT_PATHS", "7", 1);
+  const Film tiled_small = render(1, false);
+  unsetenv("CLPT_PT_WAVEFRONT_PATHS");
+  const Film tiled_bands = render(1, true);
+  setenv("CLPT_PT_WAVEFRONT_TILE", "65", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_PT_WAVEFRONT_TILE");
+  for (const Film* f : {&tiled, &tiled_strips, &tiled_small}) {
+    EXPECT_EQ(0, std::memcmp(wave.sums.data(), f->sums.data(), wave.sums.size() * sizeof(float)));
+    EXPECT_EQ(wave.counts, f->counts);
+  }
+  expect_same_samples(wave, tiled_bands, kSpp);
   // The tail kernel (wf_finish) finishing every path, and never: the same paths.
   setenv("CLPT_PT_WAVEFRONT_TAIL", "1000000", 1);
   const Film finished = render(1, false);
