@@ -20,7 +20,7 @@
 # work can be split over several 10-minute calls; CLPT_GPU_DEADLINE (default 560 s) caps the whole
 # script, every step's timeout cut to the time left:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
-#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all; CLPT_GPU_BENCH_TIMEOUT, default
+#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all, on NVIDIA all but features; CLPT_GPU_BENCH_TIMEOUT, default
 #           240 s; CLPT_GPU_FEATURE_SCENES: --feature-scenes) and clpt_trace_bench on each of
 #           CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
@@ -110,9 +110,13 @@ fi
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
+# Unset CLPT_GPU_BENCH_ONLY: every section, but on NVIDIA not "features" (about 75 s a scene there,
+# most of it compiling the every-feature kernels: a call of its own, CLPT_GPU_BENCH_ONLY=features).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
+  only=${CLPT_GPU_BENCH_ONLY:-}
+  [ -z "$only" ] && [ "$dev" = nvidia ] && only=build,spp,bvh,error,sampler,textures,layout,env
   timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
-    ${CLPT_GPU_BENCH_ONLY:+--only "$CLPT_GPU_BENCH_ONLY"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
+    ${only:+--only "$only"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
   # CLPT_GPU_TRACE=0 skips the traversal benchmark (a call that only wants clpt_bench's sections);
