@@ -469,16 +469,18 @@ float4 finite_sample(float4 v, uint* nonfinite) {
  * One work-item per pixel, tracing its samples one path after another. (A persistent schedule with
  * path regeneration, lanes dealing out pixels and starting a new path as soon as one ends, was
  * measured on the H100 at 0.79-0.97x of this one and removed: tests/bench/RESULTS.md.) */
-__kernel void render(__constant const RenderParams* params, __global const ClptNode* nodes,
-                     __global const TriangleGeom* tris, __global const TriangleShade* shade,
-                     __global const uint* normals, __global const uint* tangents,
-                     __global const float2* uv0, __global const float2* uv1,
-                     __global const uint2* colors, __global const Material* materials,
-                     __global const Texture* textures, __global const TextureLevel* texture_levels,
-                     __global const uint* texels, __global const EmissiveTriangle* emitters,
-                     __global const PunctualLight* punctual, __global const float4* env_texels,
-                     __global const float* env_cdf, __global float4* film_sum,
-                     __global uint* film_count, __global uint* nonfinite_count) {
+__kernel void render(__constant const RenderParams* params, __global const ClptNode* CLPT_RESTRICT nodes,
+                     __global const TriangleGeom* CLPT_RESTRICT tris,
+                     __global const TriangleShade* CLPT_RESTRICT shade,
+                     __global const uint* CLPT_RESTRICT normals, __global const uint* CLPT_RESTRICT tangents,
+                     __global const float2* CLPT_RESTRICT uv0, __global const float2* CLPT_RESTRICT uv1,
+                     __global const uint2* CLPT_RESTRICT colors, __global const Material* CLPT_RESTRICT materials,
+                     __global const Texture* CLPT_RESTRICT textures,
+                     __global const TextureLevel* CLPT_RESTRICT texture_levels,
+                     __global const uint* CLPT_RESTRICT texels, __global const EmissiveTriangle* CLPT_RESTRICT emitters,
+                     __global const PunctualLight* CLPT_RESTRICT punctual,
+                     __global const float4* CLPT_RESTRICT env_texels, __global const float* CLPT_RESTRICT env_cdf,
+                     __global float4* film_sum, __global uint* film_count, __global uint* nonfinite_count) {
   const uint px = (uint)get_global_id(0);
   const uint py = params->row_begin + (uint)get_global_id(1);
   /* The launch may be padded to whole work-groups in both directions; the band ends inside the film. */

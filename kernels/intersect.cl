@@ -39,6 +39,14 @@
 #define CLPT_BVH_STACK_SIZE 64
 #endif
 
+/* The kernels' read-only scene arguments are declared `__global const T* CLPT_RESTRICT`. Empty by
+ * default; -DCLPT_RESTRICT=restrict promises the compiler that nothing the kernel writes aliases
+ * them (then NVIDIA may load them through the read-only cache and move loads past stores). Opt-in
+ * until measured on the GPU (tests/bench/RESULTS.md). */
+#ifndef CLPT_RESTRICT
+#define CLPT_RESTRICT
+#endif
+
 /* ---- Traversal variants (issue #3): opt-in -D options for A/B benchmarks, none by default ----
  * Without any of them the traversal below is exactly the default one (the host twin's). With them
  * the closest hit is the same (t, triangle) except where two triangles tie at exactly the same t

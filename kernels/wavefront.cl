@@ -51,15 +51,18 @@ typedef struct WfPath {
 #define WF_SHADOW_DIRECTION 1u
 #define WF_SHADOW_CONE 2u
 
-#define WF_SCENE_PARAMS                                                                            \
-  __constant const RenderParams *params, __global const ClptNode *nodes,                           \
-      __global const TriangleGeom *tris, __global const TriangleShade *shade,                      \
-      __global const uint *normals, __global const uint *tangents, __global const float2 *uv0,     \
-      __global const float2 *uv1, __global const uint2 *colors, __global const Material *materials, \
-      __global const Texture *textures, __global const TextureLevel *texture_levels,               \
-      __global const uint *texels, __global const EmissiveTriangle *emitters,                      \
-      __global const PunctualLight *punctual, __global const float4 *env_texels,                   \
-      __global const float *env_cdf
+#define WF_SCENE_PARAMS                                                                           \
+  __constant const RenderParams *params, __global const ClptNode *CLPT_RESTRICT nodes,            \
+      __global const TriangleGeom *CLPT_RESTRICT tris,                                            \
+      __global const TriangleShade *CLPT_RESTRICT shade,                                          \
+      __global const uint *CLPT_RESTRICT normals, __global const uint *CLPT_RESTRICT tangents,    \
+      __global const float2 *CLPT_RESTRICT uv0, __global const float2 *CLPT_RESTRICT uv1,         \
+      __global const uint2 *CLPT_RESTRICT colors, __global const Material *CLPT_RESTRICT materials, \
+      __global const Texture *CLPT_RESTRICT textures,                                             \
+      __global const TextureLevel *CLPT_RESTRICT texture_levels,                                  \
+      __global const uint *CLPT_RESTRICT texels, __global const EmissiveTriangle *CLPT_RESTRICT emitters, \
+      __global const PunctualLight *CLPT_RESTRICT punctual,                                       \
+      __global const float4 *CLPT_RESTRICT env_texels, __global const float *CLPT_RESTRICT env_cdf
 
 #define WF_SCENE_SETUP                                                                             \
   SceneBuffers scene = scene_buffers(tris, shade, normals, tangents, uv0, uv1, colors, materials,  \

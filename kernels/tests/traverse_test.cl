@@ -15,8 +15,8 @@ Ray clpt_ray_from_record(const RayRecord rec) {
 }
 
 /* hits[i]: the closest hit of rays[i]; t = tmax and triangle = CLPT_INVALID_INDEX when none. */
-__kernel void trace_closest(__global const ClptNode* nodes, __global const TriangleGeom* tris,
-                            __global const RayRecord* rays, __global HitRecord* hits, uint count) {
+__kernel void trace_closest(__global const ClptNode* CLPT_RESTRICT nodes, __global const TriangleGeom* CLPT_RESTRICT tris,
+                            __global const RayRecord* CLPT_RESTRICT rays, __global HitRecord* hits, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
   const Ray ray = clpt_ray_from_record(rays[i]);
@@ -31,8 +31,8 @@ __kernel void trace_closest(__global const ClptNode* nodes, __global const Trian
 }
 
 /* occluded[i]: 1 when rays[i] hits anything in (tmin, tmax), else 0. */
-__kernel void trace_any(__global const ClptNode* nodes, __global const TriangleGeom* tris,
-                        __global const RayRecord* rays, __global uint* occluded, uint count) {
+__kernel void trace_any(__global const ClptNode* CLPT_RESTRICT nodes, __global const TriangleGeom* CLPT_RESTRICT tris,
+                        __global const RayRecord* CLPT_RESTRICT rays, __global uint* occluded, uint count) {
   const uint i = (uint)get_global_id(0);
   if (i >= count) return;
   const Ray ray = clpt_ray_from_record(rays[i]);

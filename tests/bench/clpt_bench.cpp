@@ -935,6 +935,10 @@ int main(int argc, char** argv) {
         {"wf-ww-tile4", "wavefront, while-while, pixels in 4x4 tiles", "whilewhile", "wavefront-tile4", "binary"},
         {"wf-ww-loop", "wavefront, while-while, lights in one loop", "whilewhile", "wavefront", "binary",
          "-DCLPT_NEE_LOOP"},
+        {"wf-ww-restrict", "wavefront, while-while, restrict scene arguments", "whilewhile", "wavefront", "binary",
+         "-DCLPT_RESTRICT=restrict"},
+        {"ww8x8-restrict", "while-while, 8x8 groups, restrict scene arguments", "whilewhile", "8x8", "binary",
+         "-DCLPT_RESTRICT=restrict"},
         {"wf-ww-r128", "wavefront, while-while, at most 128 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=128"}};
     std::vector<Variant> variants;

@@ -326,6 +326,14 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
     EXPECT_EQ(wave.counts, f->counts);
   }
   expect_same_samples(wave, tiled_bands, kSpp);
+  // The read-only scene arguments declared restrict (-DCLPT_RESTRICT=restrict, built with -Werror
+  // here): nothing aliases them, so both integrators give the same film bit for bit.
+  setenv("CLPT_KERNEL_OPTIONS", "-DCLPT_RESTRICT=restrict", 1);
+  const Film wave_restrict = render(1, false);
+  const Film mega_restrict = render(0, false);
+  unsetenv("CLPT_KERNEL_OPTIONS");
+  EXPECT_EQ(0, std::memcmp(wave.sums.data(), wave_restrict.sums.data(), wave.sums.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(mega.sums.data(), mega_restrict.sums.data(), mega.sums.size() * sizeof(float)));
   // The tail kernel (wf_finish) finishing every path, and never: the same paths.
   setenv("CLPT_PT_WAVEFRONT_TAIL", "1000000", 1);
   const Film finished = render(1, false);
