@@ -4,7 +4,8 @@
 //
 //   clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]
 //                    [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]... [--wg N]
-//                    [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T] SCENE...
+//                    [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T] [--bins N]
+//                    SCENE...
 //
 // Traversal variants (issue #3; kernels/tests/traverse_variants.cl, kernels/intersect.cl): each is a set
 // of -D build options and launch parameters; `--variants all` measures every one of them, one row per
@@ -23,6 +24,7 @@
 // ray of each set), binary and wide BVH: device-independent, so a device's time per ray divided by
 // it is that device's cost per node and triangle.
 //
+// `--bins N`: the binary BVH's SAH bins per axis (default 16, BvhBuildSettings::bin_count).
 // `--tile T`: the pixels (so every ray set) in T×T tiles, left to right in strips of T rows, as a
 // renderer issues them in tiled work-groups, instead of row by row (the default).
 //
@@ -221,7 +223,7 @@ int usage() {
   std::fprintf(stderr,
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
-               "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T]\n"
+               "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T] [--bins N]\n"
                "                        SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
@@ -265,6 +267,11 @@ int main(int argc, char** argv) {
       const int n = std::atoi(argv[++i]);
       if (n < 2 || n > 8) return usage();
       wide_children = uint32_t(n);
+    }
+    else if (a == "--bins" && i + 1 < argc) {
+      const int n = std::atoi(argv[++i]);
+      if (n < 2 || n > 64) return usage();
+      bvh_settings.bin_count = n;
     }
     else if (a == "--leaf" && i + 1 < argc) {
       const int n = std::atoi(argv[++i]);
@@ -317,9 +324,9 @@ int main(int argc, char** argv) {
     clpt::DeviceQueue q(dev);
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
-    std::printf("binary BVH leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
+    std::printf("binary BVH of %d SAH bins (--bins), leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
                 "(--wide-children), collapsed %s (--collapse)\n\n",
-                bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily");
+                bvh_settings.bin_count, bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily");
     if (tile > 1) std::printf("rays in %ux%u pixel tiles (--tile)\n\n", tile, tile);
     if (variants.size() > 1) {
       std::printf("variants:");
