@@ -40,6 +40,7 @@ constexpr uint32_t kGpuWorkGroup[2] = {8, 8};
 constexpr size_t kWavefrontPathsMin = size_t(1) << 16, kWavefrontPathsMax = size_t(1) << 22;
 constexpr size_t kWavefrontPathBytes = 192;
 constexpr size_t kWavefrontShadowBytes = 48;
+constexpr size_t kWavefrontGroup = 64;  // the wavefront kernels' work-group size (CLPT_PT_WAVEFRONT_GROUP)
 
 // An environment variable's value if it is one of `choices` (else an error; unset: nullptr).
 const char* env_choice(const char* name, std::initializer_list<const char*> choices) {
@@ -233,6 +234,15 @@ void Renderer::resolve_kernel_variant(bool gpu) {
       fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
     wf_capacity_limit_ = size_t(c);
   }
+  // CLPT_PT_WAVEFRONT_GROUP=N: the wavefront kernels' work-group size (default 64).
+  wf_group_size_ = 0;
+  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_GROUP"); v && *v) {
+    char* end = nullptr;
+    const long g = std::strtol(v, &end, 10);
+    if (!end || *end || g < 1 || g > 1024)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_GROUP=") + v + ": expected 1…1024");
+    wf_group_size_ = size_t(g);
+  }
   // CLPT_PT_WAVEFRONT_TILE=T: each chunk's pixels in tiles of T×T (wf_band_pixel), so that a
   // work-group's paths start from neighbouring pixels in both directions; unset or 0: row by row.
   wf_tile_ = 0;
@@ -277,13 +287,33 @@ void Renderer::build_kernel(uint32_t features) {
       check_cl(err, "clCreateKernel", "creating the wavefront kernels");
     }
   }
+  // Each wavefront kernel's work-group size: CLPT_PT_WAVEFRONT_GROUP (resolve_kernel_variant), else
+  // 64, or fewer where the kernel allows fewer work-items per group (many registers); a configured
+  // size over that limit is an error. Any size works: the kernels reserve queue slots per group.
+  size_t wf_group[6] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 6 && wf[k]; ++k) {
+    size_t max_items = 0;
+    err = clGetKernelWorkGroupInfo(wf[k], device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof(max_items), &max_items,
+                                   nullptr);
+    if (err == CL_SUCCESS && wf_group_size_ > max_items) err = CL_INVALID_WORK_GROUP_SIZE;
+    if (err != CL_SUCCESS) {
+      for (cl_kernel w : wf) clReleaseKernel(w);
+      clReleaseProgram(program);
+      if (err == CL_INVALID_WORK_GROUP_SIZE)
+        fail(CLPT_ERROR_INVALID_ARGUMENT, "CLPT_PT_WAVEFRONT_GROUP=" + std::to_string(wf_group_size_) +
+                                              ": a wavefront kernel allows at most " + std::to_string(max_items) +
+                                              " work-items per group on " + device.info.name);
+      check_cl(err, "clGetKernelWorkGroupInfo", "querying the wavefront kernels' work-group sizes");
+    }
+    wf_group[k] = wf_group_size_ ? wf_group_size_ : std::min<size_t>(kWavefrontGroup, max_items);
+  }
   if (kernel_) clReleaseKernel(kernel_);
   for (cl_kernel& w : wf_kernels_)
     if (w) clReleaseKernel(w), w = nullptr;
   if (program_) clReleaseProgram(program_);
   program_ = program;
   kernel_ = kernel;
-  for (int k = 0; k < 6; ++k) wf_kernels_[k] = wf[k];
+  for (int k = 0; k < 6; ++k) wf_kernels_[k] = wf[k], wf_group_[k] = wf_group[k];
   // A kernel that needs many registers may allow fewer work-items per group than the shape asks:
   // the default shape then falls back to the driver's choice; a configured one is an error.
   if (kernel_ && work_group_[0] != 0) {
@@ -366,11 +396,8 @@ void Renderer::launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row
 }
 
 namespace {
-// The wavefront's one-dimensional launches: count work-items in groups of kWavefrontGroup.
-constexpr size_t kWavefrontGroup = 64;
-
-void enqueue_1d(cl_command_queue q, cl_kernel k, size_t count, const char* what) {
-  const size_t local = kWavefrontGroup;
+// The wavefront's one-dimensional launches: count work-items in groups of `local`.
+void enqueue_1d(cl_command_queue q, cl_kernel k, size_t count, size_t local, const char* what) {
   const size_t global = (count + local - 1) / local * local;
   check_cl(clEnqueueNDRangeKernel(q, k, 1, nullptr, &global, &local, 0, nullptr, nullptr),
            "clEnqueueNDRangeKernel", what);
@@ -454,7 +481,7 @@ void Renderer::launch_wavefront(uint32_t rows) {
     set(generate, "wf_generate", 20, sizeof(cl_uint), &pixel_begin);
     set(generate, "wf_generate", 21, sizeof(cl_uint), &count);
     set(generate, "wf_generate", 22, sizeof(cl_uint), &pixels);
-    enqueue_1d(q, generate, count, "launching wf_generate");
+    enqueue_1d(q, generate, count, wf_group_[0], "launching wf_generate");
     // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
     const cl_uint tail_paths = cl_uint(tail >= 0 ? std::min<long long>(tail, count) : count / 16);
     while (count > 0) {
@@ -462,7 +489,7 @@ void Renderer::launch_wavefront(uint32_t rows) {
       if (count <= tail_paths) {
         set(finish, "wf_finish", 19, sizeof(cl_mem), &queue_in);
         set(finish, "wf_finish", 20, sizeof(cl_uint), &count);
-        enqueue_1d(q, finish, count, "launching wf_finish");
+        enqueue_1d(q, finish, count, wf_group_[5], "launching wf_finish");
         break;
       }
       cl_mem queue_out = wf_queue_[1 - in].get();
@@ -471,24 +498,24 @@ void Renderer::launch_wavefront(uint32_t rows) {
                "clEnqueueWriteBuffer", "clearing the wavefront queue counts");
       set(extend, "wf_extend", 19, sizeof(cl_mem), &queue_in);
       set(extend, "wf_extend", 20, sizeof(cl_uint), &count);
-      enqueue_1d(q, extend, count, "launching wf_extend");
+      enqueue_1d(q, extend, count, wf_group_[1], "launching wf_extend");
       set(shade, "wf_shade", 19, sizeof(cl_mem), &queue_in);
       set(shade, "wf_shade", 20, sizeof(cl_uint), &count);
       set(shade, "wf_shade", 21, sizeof(cl_mem), &queue_out);
-      enqueue_1d(q, shade, count, "launching wf_shade");
+      enqueue_1d(q, shade, count, wf_group_[2], "launching wf_shade");
       cl_uint c[2] = {0, 0};
       check_cl(clEnqueueReadBuffer(q, counts, CL_TRUE, 0, sizeof(c), c, 0, nullptr, nullptr),
                "clEnqueueReadBuffer", "reading the wavefront queue counts");
       if (c[1] > 0) {
         set(shadow, "wf_shadow", 21, sizeof(cl_uint), &c[1]);
-        enqueue_1d(q, shadow, c[1], "launching wf_shadow");
+        enqueue_1d(q, shadow, c[1], wf_group_[3], "launching wf_shadow");
       }
       count = c[0];
       in = 1 - in;
     }
     set(accumulate, "wf_accumulate", 19, sizeof(cl_uint), &pixel_begin);
     set(accumulate, "wf_accumulate", 20, sizeof(cl_uint), &pixels);
-    enqueue_1d(q, accumulate, pixels, "launching wf_accumulate");
+    enqueue_1d(q, accumulate, pixels, wf_group_[4], "launching wf_accumulate");
   }
 }
 

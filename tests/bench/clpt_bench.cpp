@@ -939,6 +939,9 @@ int main(int argc, char** argv) {
          "-DCLPT_RESTRICT=restrict"},
         {"ww8x8-restrict", "while-while, 8x8 groups, restrict scene arguments", "whilewhile", "8x8", "binary",
          "-DCLPT_RESTRICT=restrict"},
+        {"wf-ww-g32", "wavefront, while-while, groups of 32", "whilewhile", "wavefront-group32", "binary"},
+        {"wf-ww-g128", "wavefront, while-while, groups of 128", "whilewhile", "wavefront-group128", "binary"},
+        {"wf-ww-g256", "wavefront, while-while, groups of 256", "whilewhile", "wavefront-group256", "binary"},
         {"wf-ww-r128", "wavefront, while-while, at most 128 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=128"}};
     std::vector<Variant> variants;
@@ -986,6 +989,10 @@ int main(int argc, char** argv) {
         if (std::strncmp(variants[v].work_group, "wavefront-tile", 14) == 0)
           setenv("CLPT_PT_WAVEFRONT_TILE", variants[v].work_group + 14, 1);
         else unsetenv("CLPT_PT_WAVEFRONT_TILE");
+        // "wavefront-groupN": the wavefront kernels in work-groups of N (CLPT_PT_WAVEFRONT_GROUP).
+        if (std::strncmp(variants[v].work_group, "wavefront-group", 15) == 0)
+          setenv("CLPT_PT_WAVEFRONT_GROUP", variants[v].work_group + 15, 1);
+        else unsetenv("CLPT_PT_WAVEFRONT_GROUP");
         if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
@@ -996,6 +1003,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_PT_WAVEFRONT");
       unsetenv("CLPT_PT_WAVEFRONT_TAIL");
       unsetenv("CLPT_PT_WAVEFRONT_TILE");
+      unsetenv("CLPT_PT_WAVEFRONT_GROUP");
       unsetenv("CLPT_KERNEL_OPTIONS");
       const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));

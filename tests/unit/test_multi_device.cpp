@@ -326,6 +326,17 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
     EXPECT_EQ(wave.counts, f->counts);
   }
   expect_same_samples(wave, tiled_bands, kSpp);
+  // Work-groups of 7 (CLPT_PT_WAVEFRONT_GROUP): the queues fill in another order, each path is the
+  // same, and the film is the same bit for bit. Sizes outside 1…1024 are rejected.
+  setenv("CLPT_PT_WAVEFRONT_GROUP", "7", 1);
+  const Film grouped = render(1, false);
+  setenv("CLPT_PT_WAVEFRONT_GROUP", "0", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  setenv("CLPT_PT_WAVEFRONT_GROUP", "1025", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_PT_WAVEFRONT_GROUP");
+  EXPECT_EQ(0, std::memcmp(wave.sums.data(), grouped.sums.data(), wave.sums.size() * sizeof(float)));
+  EXPECT_EQ(wave.counts, grouped.counts);
   // The read-only scene arguments declared restrict (-DCLPT_RESTRICT=restrict, built with -Werror
   // here): nothing aliases them, so both integrators give the same film bit for bit.
   setenv("CLPT_KERNEL_OPTIONS", "-DCLPT_RESTRICT=restrict", 1);
