@@ -20,6 +20,13 @@
  * GPU default (on an H100 1.36-1.78x the single kernel's samples/s, tests/bench/RESULTS.md); CPUs
  * run the single kernel. */
 #define CLPT_WAVEFRONT_PROGRAM /* integrator.cl's functions without its render kernel */
+/* -DCLPT_WF_KERNEL=k builds kernel k alone (0 generate, 1 extend, 2 shade, 3 shadow, 4 accumulate,
+ * 5 finish: the host's order), for CLPT_PT_WAVEFRONT_BUILD=split; without it, all six. */
+#ifdef CLPT_WF_KERNEL
+#define CLPT_WF_BUILDS(k) (CLPT_WF_KERNEL == (k))
+#else
+#define CLPT_WF_BUILDS(k) 1
+#endif
 #include "integrator.cl"
 
 /* One path's state between stages: 12 fields of 16 bytes, stored field by field (structure of
@@ -126,6 +133,7 @@ uint wf_band_pixel(uint width, uint pixel_begin, uint pixel_count, uint tile, ui
   return pixel_begin + (strip * tile + y) * width + x;
 }
 
+#if CLPT_WF_BUILDS(0)
 /* The chunk's path p: sample p % sample_count of the chunk's pixel p / sample_count (wf_band_pixel). */
 __kernel void wf_generate(WF_SCENE_PARAMS, __global float4* paths, uint stride, __global uint* queue,
                           uint pixel_begin, uint path_count, uint pixel_count, uint tile) {
@@ -154,6 +162,7 @@ __kernel void wf_generate(WF_SCENE_PARAMS, __global float4* paths, uint stride, 
   for (uint k = 0; k < 4u; ++k) WF_AT(path, WF_PENDING + k) = (float4)(0.0f);
   queue[p] = p;
 }
+#endif
 
 /* The closest hit of a path's ray (its vertex's hit-filter seeds drawn first, as trace_path). */
 void wf_extend_path(__global const ClptNode* nodes, const SceneBuffers* scene, WfPath path) {
@@ -189,6 +198,7 @@ void wf_extend_path(__global const ClptNode* nodes, const SceneBuffers* scene, W
   WF_AT(path, WF_HIT) = (float4)(hit.t, hit.u, hit.v, as_float(hit.triangle));
 }
 
+#if CLPT_WF_BUILDS(1)
 __kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
                         __global const uint* queue, uint count) {
   const uint i = (uint)get_global_id(0);
@@ -196,6 +206,7 @@ __kernel void wf_extend(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   WF_SCENE_SETUP;
   wf_extend_path(nodes, &scene, wf_path(paths, stride, queue[i]));
 }
+#endif
 
 /* A shadow ray for path slot `slot` with term c (added if the ray is unoccluded); its bit in *mask
  * queues it (wf_shade). */
@@ -309,6 +320,7 @@ uint wf_shade_path(__constant const RenderParams* params, const SceneBuffers* sc
   return mask;
 }
 
+#if CLPT_WF_BUILDS(2)
 /* counts[0]: paths queued for the next bounce (queue_out); counts[1]: shadow rays queued. Each
  * work-group reserves its entries with one global atomic per queue (a single counter that every
  * work-item incremented would serialise the whole wave). */
@@ -340,6 +352,7 @@ __kernel void wf_shade(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   for (uint k = 0; k < 4u; ++k)
     if (mask & (1u << k)) shadow_queue[group_base[1] + my_shadow++] = 4u * pid + k;
 }
+#endif
 
 /* Shadow ray `slot` (4 × path + light): if occluded, its path's pending term is cleared. */
 void wf_shadow_slot(__global const ClptNode* nodes, const SceneBuffers* scene, __global float4* paths,
@@ -367,6 +380,7 @@ void wf_shadow_slot(__global const ClptNode* nodes, const SceneBuffers* scene, _
     paths[(WF_PENDING + (slot & 3u)) * stride + (slot >> 2)] = (float4)(0.0f);
 }
 
+#if CLPT_WF_BUILDS(3)
 __kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
                         __global const float4* shadows, __global const uint* shadow_queue, uint count) {
   const uint i = (uint)get_global_id(0);
@@ -374,7 +388,9 @@ __kernel void wf_shadow(WF_SCENE_PARAMS, __global float4* paths, uint stride,
   WF_SCENE_SETUP;
   wf_shadow_slot(nodes, &scene, paths, stride, shadows, shadow_queue[i]);
 }
+#endif
 
+#if CLPT_WF_BUILDS(5)
 /* The tail of a wave: once few paths are left, each queued path is finished by one work-item
  * (extend, shade, its shadow rays, again), so the last bounces of the longest paths cost one
  * launch instead of a few each. The same steps in the same order as the stages: the same film. */
@@ -392,7 +408,9 @@ __kernel void wf_finish(WF_SCENE_PARAMS, __global float4* paths, uint stride,
       if (mask & (1u << k)) wf_shadow_slot(nodes, &scene, paths, stride, shadows, 4u * pid + k);
   }
 }
+#endif
 
+#if CLPT_WF_BUILDS(4)
 /* The chunk's pixels: each one's sample_count paths, in sample order, into the film. */
 __kernel void wf_accumulate(WF_SCENE_PARAMS, __global float4* paths, uint stride, uint pixel_begin,
                             uint pixel_count, __global float4* film_sum, __global uint* film_count,
@@ -430,3 +448,4 @@ __kernel void wf_accumulate(WF_SCENE_PARAMS, __global float4* paths, uint stride
   film_count[pixel] += n;
   if (nonfinite != 0u) atomic_add(nonfinite_count, nonfinite);
 }
+#endif

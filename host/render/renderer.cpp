@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <initializer_list>
+#include <thread>
 
 namespace clpt {
 namespace {
@@ -234,6 +236,9 @@ void Renderer::resolve_kernel_variant(bool gpu) {
       fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
     wf_capacity_limit_ = size_t(c);
   }
+  // CLPT_PT_WAVEFRONT_BUILD=split: the six kernels built as six programs at once (build_kernel).
+  const char* build = env_choice("CLPT_PT_WAVEFRONT_BUILD", {"one", "split"});
+  wf_split_build_ = build && std::strcmp(build, "split") == 0;
   // CLPT_PT_WAVEFRONT_GROUP=N: the wavefront kernels' work-group size (default 64).
   wf_group_size_ = 0;
   if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_GROUP"); v && *v) {
@@ -270,21 +275,71 @@ void Renderer::build_kernel(uint32_t features) {
   const std::string options = build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_) +
                               (nee_loop_ ? " -DCLPT_NEE_LOOP" : "");
   ProgramBuildInfo info;
-  cl_program program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
-  cl_int err = CL_SUCCESS;
-  // The wavefront program has no "render" kernel (wavefront.cl leaves it out: less to compile).
-  cl_kernel kernel = wavefront_ ? nullptr : clCreateKernel(program, "render", &err);
-  if (err != CL_SUCCESS) clReleaseProgram(program);
-  check_cl(err, "clCreateKernel", "creating kernel 'render'");
+  static const char* const names[6] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate", "wf_finish"};
   cl_kernel wf[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
-  if (wavefront_) {
-    static const char* const names[6] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate", "wf_finish"};
-    for (int k = 0; k < 6 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
-    if (err != CL_SUCCESS) {
+  cl_program program = nullptr;
+  cl_kernel kernel = nullptr;
+  cl_int err = CL_SUCCESS;
+  if (wavefront_ && wf_split_build_) {
+    // CLPT_PT_WAVEFRONT_BUILD=split: each wavefront kernel a program of its own (-DCLPT_WF_KERNEL=k),
+    // the six built at once on six threads (a driver that compiles one program on one core then
+    // takes about as long as its largest kernel). The kernels keep their programs alive.
+    cl_program programs[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+    ProgramBuildInfo infos[6];
+    std::exception_ptr failures[6];
+    const auto start = std::chrono::steady_clock::now();
+    {
+      std::vector<std::thread> threads;
+      try {
+        for (int k = 0; k < 6; ++k)
+          threads.emplace_back([&, k] {
+            try {
+              programs[k] = build_program(queue_->context(), device, source,
+                                          options + " -DCLPT_WF_KERNEL=" + std::to_string(k), config_.cache_dir,
+                                          *sources_, &infos[k]);
+            } catch (...) {
+              failures[k] = std::current_exception();
+            }
+          });
+      } catch (...) {
+        for (std::thread& t : threads) t.join();
+        for (cl_program p : programs)
+          if (p) clReleaseProgram(p);
+        throw;
+      }
+      for (std::thread& t : threads) t.join();
+    }
+    info.from_cache = true;
+    for (int k = 0; k < 6; ++k) {
+      if (programs[k] && err == CL_SUCCESS) wf[k] = clCreateKernel(programs[k], names[k], &err);
+      info.from_cache = info.from_cache && infos[k].from_cache;
+    }
+    for (cl_program p : programs)
+      if (p) clReleaseProgram(p);
+    info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::exception_ptr failure;
+    for (const std::exception_ptr& f : failures)
+      if (f && !failure) failure = f;
+    if (failure || err != CL_SUCCESS) {
       for (cl_kernel w : wf)
         if (w) clReleaseKernel(w);
-      clReleaseProgram(program);
+      if (failure) std::rethrow_exception(failure);
       check_cl(err, "clCreateKernel", "creating the wavefront kernels");
+    }
+  } else {
+    program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
+    // The wavefront program has no "render" kernel (wavefront.cl leaves it out: less to compile).
+    kernel = wavefront_ ? nullptr : clCreateKernel(program, "render", &err);
+    if (err != CL_SUCCESS) clReleaseProgram(program);
+    check_cl(err, "clCreateKernel", "creating kernel 'render'");
+    if (wavefront_) {
+      for (int k = 0; k < 6 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
+      if (err != CL_SUCCESS) {
+        for (cl_kernel w : wf)
+          if (w) clReleaseKernel(w);
+        clReleaseProgram(program);
+        check_cl(err, "clCreateKernel", "creating the wavefront kernels");
+      }
     }
   }
   // Each wavefront kernel's work-group size: CLPT_PT_WAVEFRONT_GROUP (resolve_kernel_variant), else
@@ -298,7 +353,7 @@ void Renderer::build_kernel(uint32_t features) {
     if (err == CL_SUCCESS && wf_group_size_ > max_items) err = CL_INVALID_WORK_GROUP_SIZE;
     if (err != CL_SUCCESS) {
       for (cl_kernel w : wf) clReleaseKernel(w);
-      clReleaseProgram(program);
+      if (program) clReleaseProgram(program);
       if (err == CL_INVALID_WORK_GROUP_SIZE)
         fail(CLPT_ERROR_INVALID_ARGUMENT, "CLPT_PT_WAVEFRONT_GROUP=" + std::to_string(wf_group_size_) +
                                               ": a wavefront kernel allows at most " + std::to_string(max_items) +

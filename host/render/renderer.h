@@ -141,6 +141,7 @@ class Renderer {
   // wavefront launch for wf_capacity_ paths.
   cl_kernel wf_kernels_[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
   size_t wf_group_[6] = {64, 64, 64, 64, 64, 64};  // each kernel's work-group size (build_kernel)
+  bool wf_split_build_ = false;  // CLPT_PT_WAVEFRONT_BUILD=split: one program per wavefront kernel
   size_t wf_group_size_ = 0;                       // CLPT_PT_WAVEFRONT_GROUP; 0: 64 or the kernel's limit
   DeviceBuffer wf_paths_, wf_shadows_, wf_queue_[2], wf_shadow_queue_, wf_counts_;
   size_t wf_capacity_ = 0;        // allocated paths

@@ -574,9 +574,13 @@ int main(int argc, char** argv) {
       // CLPT_BENCH_BUILD_KERNELS=mega: the single kernel only (run.sh's compile section, to fit a call).
       const char* which = std::getenv("CLPT_BENCH_BUILD_KERNELS");
       const bool mega_only = which && std::strcmp(which, "mega") == 0;
-      for (const char* wavefront : {"0", "1"}) {
+      // The single kernel, the wavefront as one program, and as six built at once (split).
+      for (const char* mode : {"0", "1", "split"}) {
+        const char* wavefront = mode[0] == '0' ? "0" : "1";
         if (mega_only && wavefront[0] == '1') continue;
         setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
+        if (std::strcmp(mode, "split") == 0) setenv("CLPT_PT_WAVEFRONT_BUILD", "split", 1);
+        else unsetenv("CLPT_PT_WAVEFRONT_BUILD");
         for (int k = 0; k < 2; ++k) {
           clpt_renderer r = renderer(ctx, s, int32_t(dev), 64, 64, 16);
           // The map adds the environment feature: the kernel is built again, and that build counts.
@@ -587,13 +591,17 @@ int main(int argc, char** argv) {
           clpt_renderer_render(r, 1);
           double first = since(t0);
           std::printf("| %s | %s | %s | %.3f | %s | %.3f |\n", scene_label(path, lit).c_str(),
-                      wavefront[0] == '1' ? "wavefront" : "megakernel", k == 0 ? "cold" : "cached",
+                      std::strcmp(mode, "split") == 0 ? "wavefront, 6 programs at once"
+                      : wavefront[0] == '1'            ? "wavefront"
+                                                       : "megakernel",
+                      k == 0 ? "cold" : "cached",
                       st.kernel_build_seconds, st.kernel_from_cache ? "yes" : "no", first);
           std::fflush(stdout);
           clpt_renderer_release(r);
         }
       }
       unsetenv("CLPT_PT_WAVEFRONT");
+      unsetenv("CLPT_PT_WAVEFRONT_BUILD");
       clpt_scene_release(s);
     }
   }

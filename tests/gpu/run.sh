@@ -33,7 +33,8 @@
 #           work-group shapes and the wavefront kernels, 1080p (CLPT_GPU_STACK_TIMEOUT, default 420 s;
 #           CLPT_GPU_STACK_VARIANTS: clpt_bench's --stack-variants keys, default all)
 #   compile clpt_bench --only build on NVIDIA with the driver's own cache off (CUDA_CACHE_DISABLE=1):
-#           cold and cached kernel builds of the megakernel and the wavefront kernels, without and
+#           cold and cached kernel builds of the megakernel and the wavefront kernels (one program,
+#           and six built at once), without and
 #           with CLPT_PT_NEE_LOOP=1; then ptxas's registers and spills (-cl-nv-verbose)
 #   peer    Mitsuba 3 cuda_ad_rgb against clpt at 1920x1080, max depth 65 (needs CLPT_GPU_MITSUBA:
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
@@ -142,8 +143,9 @@ done
 fi
 # The path tracer's traversal stack (issue #3), NVIDIA only.
 if want compile; then
-  # The defaults (single kernel and wavefront), then the single kernel with its lights in one
-  # rolled loop (CLPT_PT_NEE_LOOP=1) and with ptxas at -O1: less code or less optimisation to compile.
+  # The single kernel, the wavefront (the GPU default) as one program and as six built at once
+  # (CLPT_PT_WAVEFRONT_BUILD=split), then the single kernel with its lights in one rolled loop
+  # (CLPT_PT_NEE_LOOP=1) and with ptxas at -O1: less code or less optimisation to compile.
   n=0
   for run in "0 - both" "1 - mega" "0 -cl-nv-opt-level=1 mega"; do
     set -- $run; n=$((n + 1)); opts=$2; [ "$opts" = - ] && opts=

@@ -337,6 +337,18 @@ TEST(Renderer, WavefrontMatchesTheMegakernel) {
   unsetenv("CLPT_PT_WAVEFRONT_GROUP");
   EXPECT_EQ(0, std::memcmp(wave.sums.data(), grouped.sums.data(), wave.sums.size() * sizeof(float)));
   EXPECT_EQ(wave.counts, grouped.counts);
+  // The six kernels as six programs built on six threads (CLPT_PT_WAVEFRONT_BUILD=split): the same
+  // film bit for bit; a build error in them is an error, not a crash.
+  setenv("CLPT_PT_WAVEFRONT_BUILD", "split", 1);
+  const Film split = render(1, false);
+  setenv("CLPT_KERNEL_OPTIONS", "-DCLPT_RESTRICT=not_a_qualifier", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_KERNEL_OPTIONS");
+  setenv("CLPT_PT_WAVEFRONT_BUILD", "parallel", 1);
+  EXPECT_THROW(render(1, false), clpt::Error);
+  unsetenv("CLPT_PT_WAVEFRONT_BUILD");
+  EXPECT_EQ(0, std::memcmp(wave.sums.data(), split.sums.data(), wave.sums.size() * sizeof(float)));
+  EXPECT_EQ(wave.counts, split.counts);
   // The read-only scene arguments declared restrict (-DCLPT_RESTRICT=restrict, built with -Werror
   // here): nothing aliases them, so both integrators give the same film bit for bit.
   setenv("CLPT_KERNEL_OPTIONS", "-DCLPT_RESTRICT=restrict", 1);
