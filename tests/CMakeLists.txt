@@ -21,7 +21,12 @@ endif()
 
 add_library(clpt_test_util INTERFACE)
 target_include_directories(clpt_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+# tests/test_env.cpp sets CLPT_TEST_ENV's values in each test program (the environment wins): ctest's
+# ENVIRONMENT property keeps only a list's first element for tests found by gtest_discover_tests.
+target_sources(clpt_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/test_env.cpp)
 target_compile_definitions(clpt_test_util INTERFACE
+    CLPT_TEST_DEFAULT_DEVICE="${CLPT_TEST_DEVICE}"
+    CLPT_TEST_DEFAULT_CACHE="${CLPT_TEST_CACHE_DIR}"
     CLPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLPT_SHARED_DIR="${CLPT_SHARED_DIR}"
     CLPT_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
@@ -31,8 +36,15 @@ foreach(src IN LISTS CLPT_UNIT_TESTS)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE clpt_lib clpt_test_util clpt_warnings GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}"
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES ENVIRONMENT "CLPT_TEST_DEVICE=${CLPT_TEST_DEVICE}"
                        DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# The GPUs' default integrator, the wavefront (kernels/wavefront.cl), through the render and texture
+# tests on the CPU as well (CLPT_PT_WAVEFRONT=1): CI has no GPU, and CPUs default to the single kernel.
+foreach(name test_render test_texture_render)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_PREFIX "Wavefront."
+                       PROPERTIES ENVIRONMENT "CLPT_PT_WAVEFRONT=1" DISCOVERY_TIMEOUT 60)
 endforeach()
 
 add_subdirectory(cli)

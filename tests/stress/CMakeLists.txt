@@ -8,5 +8,5 @@ target_link_libraries(test_stress PRIVATE clpt_lib clpt_test_util clpt_warnings 
 # TIMEOUT: a hang (a traversal that never ends, a render that never returns) fails instead of
 # stalling CI.
 gtest_discover_tests(test_stress DISCOVERY_MODE PRE_TEST
-                     PROPERTIES ENVIRONMENT "${CLPT_TEST_ENV}" TIMEOUT 120
+                     PROPERTIES ENVIRONMENT "CLPT_TEST_DEVICE=${CLPT_TEST_DEVICE}" TIMEOUT 120
                      DISCOVERY_TIMEOUT 60)
