@@ -1,6 +1,8 @@
 #include "render/renderer.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -54,6 +56,19 @@ const char* env_choice(const char* name, std::initializer_list<const char*> choi
     expected += (expected.empty() ? "" : " | ") + std::string(c);
   }
   fail(CLPT_ERROR_INVALID_ARGUMENT, std::string(name) + "=" + v + ": expected " + expected);
+}
+
+// An integer environment variable in [lo, hi], or `fallback` when unset; any other value is an
+// error naming the variable and `expected`.
+long long env_integer(const char* name, long long lo, long long hi, long long fallback, const char* expected) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return fallback;
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(v, &end, 10);
+  if (!end || *end || errno != 0 || x < lo || x > hi)
+    fail(CLPT_ERROR_INVALID_ARGUMENT, std::string(name) + "=" + v + ": expected " + expected);
+  return x;
 }
 
 // FNV-1a, 64 bit: a stable hash of bytes (settings_hash; the same on every host).
@@ -229,44 +244,19 @@ void Renderer::resolve_kernel_variant(bool gpu) {
   const clpt_device_info& info = queue_->device().info;
   const uint64_t by_memory = info.global_memory_bytes / 8 / (kWavefrontPathBytes + 4 * kWavefrontShadowBytes);
   wf_capacity_limit_ = size_t(std::clamp<uint64_t>(by_memory, kWavefrontPathsMin, kWavefrontPathsMax));
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_PATHS"); v && *v) {
-    char* end = nullptr;
-    const unsigned long long c = std::strtoull(v, &end, 10);
-    if (!end || *end || c == 0 || c > (1ull << 26))
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_PATHS=") + v + ": expected 1…67108864");
-    wf_capacity_limit_ = size_t(c);
-  }
+  wf_capacity_limit_ = size_t(env_integer("CLPT_PT_WAVEFRONT_PATHS", 1, 1ll << 26, (long long)wf_capacity_limit_,
+                                          "1…67108864"));
   // CLPT_PT_WAVEFRONT_BUILD=split: the six kernels built as six programs at once (build_kernel).
   const char* build = env_choice("CLPT_PT_WAVEFRONT_BUILD", {"one", "split"});
   wf_split_build_ = build && std::strcmp(build, "split") == 0;
-  // CLPT_PT_WAVEFRONT_GROUP=N: the wavefront kernels' work-group size (default 64).
-  wf_group_size_ = 0;
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_GROUP"); v && *v) {
-    char* end = nullptr;
-    const long g = std::strtol(v, &end, 10);
-    if (!end || *end || g < 1 || g > 1024)
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_GROUP=") + v + ": expected 1…1024");
-    wf_group_size_ = size_t(g);
-  }
+  // CLPT_PT_WAVEFRONT_GROUP=N: the wavefront kernels' work-group size (0: 64 or the kernel's limit).
+  wf_group_size_ = size_t(env_integer("CLPT_PT_WAVEFRONT_GROUP", 1, 1024, 0, "1…1024"));
   // CLPT_PT_WAVEFRONT_TILE=T: each chunk's pixels in tiles of T×T (wf_band_pixel), so that a
   // work-group's paths start from neighbouring pixels in both directions; unset or 0: row by row.
-  wf_tile_ = 0;
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TILE"); v && *v) {
-    char* end = nullptr;
-    const long t = std::strtol(v, &end, 10);
-    if (!end || *end || t < 0 || t > 64)
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TILE=") + v + ": expected 0…64");
-    wf_tile_ = uint32_t(t);
-  }
+  wf_tile_ = uint32_t(env_integer("CLPT_PT_WAVEFRONT_TILE", 0, 64, 0, "0…64"));
   // The tail: once no more than this many paths are left, one launch finishes them (wf_finish).
   // CLPT_PT_WAVEFRONT_TAIL=N sets it (0: every bounce a stage of its own); -1: 1/16 of a chunk.
-  wf_tail_ = -1;
-  if (const char* v = std::getenv("CLPT_PT_WAVEFRONT_TAIL"); v && *v) {
-    char* end = nullptr;
-    wf_tail_ = std::strtoll(v, &end, 10);
-    if (!end || *end || wf_tail_ < 0)
-      fail(CLPT_ERROR_INVALID_ARGUMENT, std::string("CLPT_PT_WAVEFRONT_TAIL=") + v + ": expected a path count ≥ 0");
-  }
+  wf_tail_ = env_integer("CLPT_PT_WAVEFRONT_TAIL", 0, LLONG_MAX, -1, "a path count ≥ 0");
 }
 
 void Renderer::build_kernel(uint32_t features) {
