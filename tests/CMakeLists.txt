@@ -40,11 +40,19 @@ foreach(src IN LISTS CLPT_UNIT_TESTS)
                        DISCOVERY_TIMEOUT 60)
 endforeach()
 
-# The GPUs' default integrator, the wavefront (kernels/wavefront.cl), through the render and texture
-# tests on the CPU as well (CLPT_PT_WAVEFRONT=1): CI has no GPU, and CPUs default to the single kernel.
+# The render and texture tests once more with the other integrator: on the CPU (CI has no GPU) the
+# GPUs' default, the wavefront (Wavefront.*, CLPT_PT_WAVEFRONT=1); on another device, e.g.
+# CLPT_TEST_DEVICE=nvidia, the single kernel (SingleKernel.*, CLPT_PT_WAVEFRONT=0).
+if(CLPT_TEST_DEVICE STREQUAL "cpu")
+  set(CLPT_OTHER_INTEGRATOR "Wavefront." "CLPT_PT_WAVEFRONT=1")
+else()
+  set(CLPT_OTHER_INTEGRATOR "SingleKernel." "CLPT_PT_WAVEFRONT=0")
+endif()
+list(GET CLPT_OTHER_INTEGRATOR 0 prefix)
+list(GET CLPT_OTHER_INTEGRATOR 1 env)
 foreach(name test_render test_texture_render)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_PREFIX "Wavefront."
-                       PROPERTIES ENVIRONMENT "CLPT_PT_WAVEFRONT=1" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${prefix}"
+                       PROPERTIES ENVIRONMENT "${env}" DISCOVERY_TIMEOUT 60)
 endforeach()
 
 add_subdirectory(cli)
