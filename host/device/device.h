@@ -118,6 +118,13 @@ void set_kernel_args(cl_kernel kernel, const char* name, const Args&... args) {
   detail::set_args_from(kernel, name, 0, args...);
 }
 
+// Sets arguments index, index + 1, … of `kernel`: a part of its list, for arguments that change
+// between launches of a kernel whose others stay (the wavefront's queues and counts).
+template <typename... Args>
+void set_kernel_args_at(cl_kernel kernel, const char* name, cl_uint index, const Args&... args) {
+  detail::set_args_from(kernel, name, index, args...);
+}
+
 // ---- RAII for the objects a client holds ----
 // A context + in-order queue on one device.
 class DeviceQueue {

@@ -264,99 +264,80 @@ void Renderer::build_kernel(uint32_t features) {
   const std::string source = sources_->preprocess(wavefront_ ? "wavefront.cl" : "integrator.cl");
   const std::string options = build_options(features, bvh_depth_, config_.kernel_werror, wide_bvh_, stack_) +
                               (nee_loop_ ? " -DCLPT_NEE_LOOP" : "");
-  ProgramBuildInfo info;
+  // One program; or (CLPT_PT_WAVEFRONT_BUILD=split) each wavefront kernel a program of its own
+  // (-DCLPT_WF_KERNEL=k), the six built at once on six threads, so that a driver that compiles one
+  // program on one core takes about as long as the largest kernel. The kernels keep their programs
+  // alive, so the programs are released once the kernels exist.
   static const char* const names[6] = {"wf_generate", "wf_extend", "wf_shade", "wf_shadow", "wf_accumulate", "wf_finish"};
-  cl_kernel wf[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
-  cl_program program = nullptr;
-  cl_kernel kernel = nullptr;
-  cl_int err = CL_SUCCESS;
-  if (wavefront_ && wf_split_build_) {
-    // CLPT_PT_WAVEFRONT_BUILD=split: each wavefront kernel a program of its own (-DCLPT_WF_KERNEL=k),
-    // the six built at once on six threads (a driver that compiles one program on one core then
-    // takes about as long as its largest kernel). The kernels keep their programs alive.
-    cl_program programs[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
-    ProgramBuildInfo infos[6];
-    std::exception_ptr failures[6];
-    const auto start = std::chrono::steady_clock::now();
-    {
-      std::vector<std::thread> threads;
-      try {
-        for (int k = 0; k < 6; ++k)
-          threads.emplace_back([&, k] {
-            try {
-              programs[k] = build_program(queue_->context(), device, source,
-                                          options + " -DCLPT_WF_KERNEL=" + std::to_string(k), config_.cache_dir,
-                                          *sources_, &infos[k]);
-            } catch (...) {
-              failures[k] = std::current_exception();
-            }
-          });
-      } catch (...) {
-        for (std::thread& t : threads) t.join();
-        for (cl_program p : programs)
-          if (p) clReleaseProgram(p);
-        throw;
-      }
-      for (std::thread& t : threads) t.join();
+  const int program_count = wavefront_ && wf_split_build_ ? 6 : 1;
+  cl_program programs[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+  ProgramBuildInfo infos[6];
+  std::exception_ptr failures[6];
+  auto build = [&](int k) {
+    try {
+      programs[k] = build_program(queue_->context(), device, source,
+                                  program_count > 1 ? options + " -DCLPT_WF_KERNEL=" + std::to_string(k) : options,
+                                  config_.cache_dir, *sources_, &infos[k]);
+    } catch (...) {
+      failures[k] = std::current_exception();
     }
-    info.from_cache = true;
-    for (int k = 0; k < 6; ++k) {
-      if (programs[k] && err == CL_SUCCESS) wf[k] = clCreateKernel(programs[k], names[k], &err);
-      info.from_cache = info.from_cache && infos[k].from_cache;
-    }
-    for (cl_program p : programs)
-      if (p) clReleaseProgram(p);
-    info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::exception_ptr failure;
-    for (const std::exception_ptr& f : failures)
-      if (f && !failure) failure = f;
-    if (failure || err != CL_SUCCESS) {
-      for (cl_kernel w : wf)
-        if (w) clReleaseKernel(w);
-      if (failure) std::rethrow_exception(failure);
-      check_cl(err, "clCreateKernel", "creating the wavefront kernels");
-    }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  if (program_count == 1) {
+    build(0);
   } else {
-    program = build_program(queue_->context(), device, source, options, config_.cache_dir, *sources_, &info);
-    // The wavefront program has no "render" kernel (wavefront.cl leaves it out: less to compile).
-    kernel = wavefront_ ? nullptr : clCreateKernel(program, "render", &err);
-    if (err != CL_SUCCESS) clReleaseProgram(program);
-    check_cl(err, "clCreateKernel", "creating kernel 'render'");
-    if (wavefront_) {
-      for (int k = 0; k < 6 && err == CL_SUCCESS; ++k) wf[k] = clCreateKernel(program, names[k], &err);
-      if (err != CL_SUCCESS) {
-        for (cl_kernel w : wf)
-          if (w) clReleaseKernel(w);
-        clReleaseProgram(program);
-        check_cl(err, "clCreateKernel", "creating the wavefront kernels");
-      }
+    std::vector<std::thread> threads;
+    try {
+      for (int k = 0; k < program_count; ++k) threads.emplace_back(build, k);
+    } catch (...) {  // no thread could be started: the rest here, one after another
+      for (int k = int(threads.size()); k < program_count; ++k) build(k);
     }
+    for (std::thread& t : threads) t.join();
   }
+  ProgramBuildInfo info = infos[0];
+  info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (int k = 1; k < program_count; ++k) info.from_cache = info.from_cache && infos[k].from_cache;
+  cl_int err = CL_SUCCESS;
+  cl_kernel kernel = nullptr;
+  cl_kernel wf[6] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+  std::exception_ptr failure;
+  for (int k = 0; k < program_count && !failure; ++k) failure = failures[k];
+  if (!failure) {
+    // The wavefront program has no "render" kernel (wavefront.cl leaves it out: less to compile).
+    if (!wavefront_) kernel = clCreateKernel(programs[0], "render", &err);
+    for (int k = 0; wavefront_ && k < 6 && err == CL_SUCCESS; ++k)
+      wf[k] = clCreateKernel(programs[program_count > 1 ? k : 0], names[k], &err);
+  }
+  for (cl_program p : programs)
+    if (p) clReleaseProgram(p);
   // Each wavefront kernel's work-group size: CLPT_PT_WAVEFRONT_GROUP (resolve_kernel_variant), else
   // 64, or fewer where the kernel allows fewer work-items per group (many registers); a configured
   // size over that limit is an error. Any size works: the kernels reserve queue slots per group.
   size_t wf_group[6] = {0, 0, 0, 0, 0, 0};
-  for (int k = 0; k < 6 && wf[k]; ++k) {
-    size_t max_items = 0;
-    err = clGetKernelWorkGroupInfo(wf[k], device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof(max_items), &max_items,
+  size_t wf_max_items = 0;
+  const char* call = "clCreateKernel";
+  const char* what = wavefront_ ? "creating the wavefront kernels" : "creating kernel 'render'";
+  if (err == CL_SUCCESS) call = "clGetKernelWorkGroupInfo", what = "querying the wavefront kernels' work-group sizes";
+  for (int k = 0; k < 6 && wf[k] && err == CL_SUCCESS; ++k) {
+    err = clGetKernelWorkGroupInfo(wf[k], device.device, CL_KERNEL_WORK_GROUP_SIZE, sizeof(wf_max_items), &wf_max_items,
                                    nullptr);
-    if (err == CL_SUCCESS && wf_group_size_ > max_items) err = CL_INVALID_WORK_GROUP_SIZE;
-    if (err != CL_SUCCESS) {
-      for (cl_kernel w : wf) clReleaseKernel(w);
-      if (program) clReleaseProgram(program);
-      if (err == CL_INVALID_WORK_GROUP_SIZE)
-        fail(CLPT_ERROR_INVALID_ARGUMENT, "CLPT_PT_WAVEFRONT_GROUP=" + std::to_string(wf_group_size_) +
-                                              ": a wavefront kernel allows at most " + std::to_string(max_items) +
-                                              " work-items per group on " + device.info.name);
-      check_cl(err, "clGetKernelWorkGroupInfo", "querying the wavefront kernels' work-group sizes");
-    }
-    wf_group[k] = wf_group_size_ ? wf_group_size_ : std::min<size_t>(kWavefrontGroup, max_items);
+    if (err == CL_SUCCESS && wf_group_size_ > wf_max_items) err = CL_INVALID_WORK_GROUP_SIZE;
+    wf_group[k] = wf_group_size_ ? wf_group_size_ : std::min<size_t>(kWavefrontGroup, wf_max_items);
+  }
+  if (failure || err != CL_SUCCESS) {
+    if (kernel) clReleaseKernel(kernel);
+    for (cl_kernel w : wf)
+      if (w) clReleaseKernel(w);
+    if (failure) std::rethrow_exception(failure);
+    if (err == CL_INVALID_WORK_GROUP_SIZE)
+      fail(CLPT_ERROR_INVALID_ARGUMENT, "CLPT_PT_WAVEFRONT_GROUP=" + std::to_string(wf_group_size_) +
+                                            ": a wavefront kernel allows at most " + std::to_string(wf_max_items) +
+                                            " work-items per group on " + device.info.name);
+    check_cl(err, call, what);
   }
   if (kernel_) clReleaseKernel(kernel_);
   for (cl_kernel& w : wf_kernels_)
     if (w) clReleaseKernel(w), w = nullptr;
-  if (program_) clReleaseProgram(program_);
-  program_ = program;
   kernel_ = kernel;
   for (int k = 0; k < 6; ++k) wf_kernels_[k] = wf[k], wf_group_[k] = wf_group[k];
   // A kernel that needs many registers may allow fewer work-items per group than the shape asks:
@@ -385,7 +366,6 @@ Renderer::~Renderer() {
   for (cl_kernel w : wf_kernels_)
     if (w) clReleaseKernel(w);
   if (kernel_) clReleaseKernel(kernel_);
-  if (program_) clReleaseProgram(program_);
 }
 
 void Renderer::reset() {
@@ -476,64 +456,36 @@ void Renderer::launch_wavefront(uint32_t rows) {
     wf_counts_ = DeviceBuffer(ctx, CL_MEM_READ_WRITE, 2 * sizeof(uint32_t), nullptr, "wavefront queue counts");
     wf_capacity_ = need;
   }
-  const cl_mem scene[17] = {params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(), normals_.get(),
-                            tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(), materials_.get(),
-                            textures_.get(), texture_levels_.get(), texels_.get(), emitters_.get(),
-                            punctual_.get(), env_texels_.get(), env_cdf_.get()};
-  auto set_scene = [&](cl_kernel k, const char* name) {
-    for (cl_uint a = 0; a < 17; ++a)
-      check_cl(clSetKernelArg(k, a, sizeof(cl_mem), &scene[a]), "clSetKernelArg",
-               std::string("setting argument ") + std::to_string(a) + " of kernel " + name);
-  };
-  auto set = [](cl_kernel k, const char* name, cl_uint a, size_t size, const void* value) {
-    check_cl(clSetKernelArg(k, a, size, value), "clSetKernelArg",
-             std::string("setting argument ") + std::to_string(a) + " of kernel " + name);
-  };
   cl_kernel generate = wf_kernels_[0], extend = wf_kernels_[1], shade = wf_kernels_[2],
             shadow = wf_kernels_[3], accumulate = wf_kernels_[4], finish = wf_kernels_[5];
-  set_scene(finish, "wf_finish");
-  set_scene(generate, "wf_generate");
-  set_scene(extend, "wf_extend");
-  set_scene(shade, "wf_shade");
-  set_scene(shadow, "wf_shadow");
-  set_scene(accumulate, "wf_accumulate");
   const cl_mem paths = wf_paths_.get(), shadows = wf_shadows_.get(), squeue = wf_shadow_queue_.get(),
-               counts = wf_counts_.get(), film_sum = film_sum_.get(), film_count = film_count_.get(),
-               nonfinite = nonfinite_.get();
+               counts = wf_counts_.get();
   const cl_uint stride = cl_uint(wf_capacity_);  // the kernels' structure-of-arrays stride
-  for (cl_kernel k : {generate, extend, shade, shadow, accumulate, finish}) {
-    set(k, "wavefront", 17, sizeof(cl_mem), &paths);
-    set(k, "wavefront", 18, sizeof(cl_uint), &stride);
-  }
-  set(shadow, "wf_shadow", 19, sizeof(cl_mem), &shadows);
-  set(shadow, "wf_shadow", 20, sizeof(cl_mem), &squeue);
-  set(accumulate, "wf_accumulate", 21, sizeof(cl_mem), &film_sum);
-  set(accumulate, "wf_accumulate", 22, sizeof(cl_mem), &film_count);
-  set(accumulate, "wf_accumulate", 23, sizeof(cl_mem), &nonfinite);
-  set(accumulate, "wf_accumulate", 24, sizeof(cl_uint), &tile);
-  set(generate, "wf_generate", 23, sizeof(cl_uint), &tile);
-  set(shade, "wf_shade", 22, sizeof(cl_mem), &shadows);
-  set(shade, "wf_shade", 23, sizeof(cl_mem), &squeue);
-  set(shade, "wf_shade", 24, sizeof(cl_mem), &counts);
-  set(finish, "wf_finish", 21, sizeof(cl_mem), &shadows);
+  // Every kernel's first arguments: the scene (WF_SCENE_PARAMS), the path states and their stride.
+  for (int k = 0; k < 6; ++k)
+    set_kernel_args_at(wf_kernels_[k], "wavefront", 0, params_buf_.get(), nodes_.get(), tris_.get(), shade_.get(),
+                       normals_.get(), tangents_.get(), uv_[0].get(), uv_[1].get(), colors_.get(),
+                       materials_.get(), textures_.get(), texture_levels_.get(), texels_.get(), emitters_.get(),
+                       punctual_.get(), env_texels_.get(), env_cdf_.get(), paths, stride);
+  set_kernel_args_at(shadow, "wf_shadow", 19, shadows, squeue);
+  set_kernel_args_at(accumulate, "wf_accumulate", 21, film_sum_.get(), film_count_.get(), nonfinite_.get(), tile);
+  set_kernel_args_at(generate, "wf_generate", 23, tile);
+  set_kernel_args_at(shade, "wf_shade", 22, shadows, squeue, counts);
+  set_kernel_args_at(finish, "wf_finish", 21, shadows);
   for (size_t begin = 0; begin < band_pixels; begin += chunk_pixels) {
     const cl_uint pixel_begin = cl_uint(begin);
     const cl_uint pixels = cl_uint(std::min(chunk_pixels, band_pixels - begin));
     cl_uint count = cl_uint(pixels * n);
     int in = 0;
     cl_mem queue_in = wf_queue_[0].get();
-    set(generate, "wf_generate", 19, sizeof(cl_mem), &queue_in);
-    set(generate, "wf_generate", 20, sizeof(cl_uint), &pixel_begin);
-    set(generate, "wf_generate", 21, sizeof(cl_uint), &count);
-    set(generate, "wf_generate", 22, sizeof(cl_uint), &pixels);
+    set_kernel_args_at(generate, "wf_generate", 19, queue_in, pixel_begin, count, pixels);
     enqueue_1d(q, generate, count, wf_group_[0], "launching wf_generate");
     // Bounces until no path is left: max_depth + 1 vertices at most (the last one only shades emission).
     const cl_uint tail_paths = cl_uint(tail >= 0 ? std::min<long long>(tail, count) : count / 16);
     while (count > 0) {
       queue_in = wf_queue_[in].get();
       if (count <= tail_paths) {
-        set(finish, "wf_finish", 19, sizeof(cl_mem), &queue_in);
-        set(finish, "wf_finish", 20, sizeof(cl_uint), &count);
+        set_kernel_args_at(finish, "wf_finish", 19, queue_in, count);
         enqueue_1d(q, finish, count, wf_group_[5], "launching wf_finish");
         break;
       }
@@ -541,25 +493,21 @@ void Renderer::launch_wavefront(uint32_t rows) {
       static const cl_uint zero2[2] = {0, 0};
       check_cl(clEnqueueWriteBuffer(q, counts, CL_FALSE, 0, sizeof(zero2), zero2, 0, nullptr, nullptr),
                "clEnqueueWriteBuffer", "clearing the wavefront queue counts");
-      set(extend, "wf_extend", 19, sizeof(cl_mem), &queue_in);
-      set(extend, "wf_extend", 20, sizeof(cl_uint), &count);
+      set_kernel_args_at(extend, "wf_extend", 19, queue_in, count);
       enqueue_1d(q, extend, count, wf_group_[1], "launching wf_extend");
-      set(shade, "wf_shade", 19, sizeof(cl_mem), &queue_in);
-      set(shade, "wf_shade", 20, sizeof(cl_uint), &count);
-      set(shade, "wf_shade", 21, sizeof(cl_mem), &queue_out);
+      set_kernel_args_at(shade, "wf_shade", 19, queue_in, count, queue_out);
       enqueue_1d(q, shade, count, wf_group_[2], "launching wf_shade");
       cl_uint c[2] = {0, 0};
       check_cl(clEnqueueReadBuffer(q, counts, CL_TRUE, 0, sizeof(c), c, 0, nullptr, nullptr),
                "clEnqueueReadBuffer", "reading the wavefront queue counts");
       if (c[1] > 0) {
-        set(shadow, "wf_shadow", 21, sizeof(cl_uint), &c[1]);
+        set_kernel_args_at(shadow, "wf_shadow", 21, c[1]);
         enqueue_1d(q, shadow, c[1], wf_group_[3], "launching wf_shadow");
       }
       count = c[0];
       in = 1 - in;
     }
-    set(accumulate, "wf_accumulate", 19, sizeof(cl_uint), &pixel_begin);
-    set(accumulate, "wf_accumulate", 20, sizeof(cl_uint), &pixels);
+    set_kernel_args_at(accumulate, "wf_accumulate", 19, pixel_begin, pixels);
     enqueue_1d(q, accumulate, pixels, wf_group_[4], "launching wf_accumulate");
   }
 }

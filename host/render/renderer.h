@@ -113,14 +113,13 @@ class Renderer {
  private:
   friend class AovPass;  // host/render/aov.h: first-hit AOVs from the renderer's scene buffers
   void launch(uint32_t sample_begin, uint32_t sample_count, uint32_t row_begin, uint32_t rows);
-  void build_kernel(uint32_t features);  // (re)builds program_ and kernel_ for these features
+  void build_kernel(uint32_t features);  // (re)builds kernel_ (or wf_kernels_) for these features
   void resolve_kernel_variant(bool gpu);  // stack_, work_group_, wavefront_ from config and env
   // launch() for the wavefront kernels: the paths of the band in chunks of at most wf_capacity_.
   void launch_wavefront(uint32_t rows);
 
   RendererConfig config_;
   std::unique_ptr<DeviceQueue> queue_;
-  cl_program program_ = nullptr;
   cl_kernel kernel_ = nullptr;
   RenderParams params_{};
   DeviceBuffer params_buf_, nodes_, tris_, shade_, normals_, tangents_, uv_[2], colors_, materials_;

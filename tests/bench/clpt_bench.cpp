@@ -909,7 +909,10 @@ int main(int argc, char** argv) {
       const char* work_group;  // CLPT_PT_WORKGROUP, "" for the default, "wavefront" for CLPT_PT_WAVEFRONT=1
       const char* bvh;         // CLPT_BVH (wide-greedy: wide with CLPT_BVH_COLLAPSE=greedy)
       const char* options = "";  // CLPT_KERNEL_OPTIONS (NVIDIA's -cl-nv-*: on GPUs only)
+      const char* env = "";      // one more setting, NAME=VALUE: a wavefront knob of kWavefrontKnobs
     };
+    static const char* const kWavefrontKnobs[] = {"CLPT_PT_WAVEFRONT_TAIL", "CLPT_PT_WAVEFRONT_TILE",
+                                                  "CLPT_PT_WAVEFRONT_GROUP"};
     const Variant all_variants[] = {
         {"slot", "slot stack, driver's groups", "slot", "driver", "binary"},
         {"tnear", "t-near stack, driver's groups", "tnear", "driver", "binary"},
@@ -925,7 +928,8 @@ int main(int argc, char** argv) {
         {"widegreedy", "wide BVH, 8x8 groups, greedy collapse", "slot", "8x8", "wide-greedy"},
         {"wf-ww", "wavefront, while-while", "whilewhile", "wavefront", "binary"},
         {"wf-tnear", "wavefront, t-near stack", "tnear", "wavefront", "binary"},
-        {"wf-ww-notail", "wavefront, while-while, no tail kernel", "whilewhile", "wavefront-notail", "binary"},
+        {"wf-ww-notail", "wavefront, while-while, no tail kernel", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_TAIL=0"},
         {"wf-wide", "wavefront, wide BVH", "slot", "wavefront", "wide"},
         {"ww8x8-loop", "while-while, 8x8 groups, lights in one loop", "whilewhile", "8x8", "binary",
          "-DCLPT_NEE_LOOP"},
@@ -939,17 +943,22 @@ int main(int argc, char** argv) {
          "-cl-nv-maxrregcount=64"},
         {"wf-ww-r96", "wavefront, while-while, at most 96 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=96"},
-        {"wf-ww-tile8", "wavefront, while-while, pixels in 8x8 tiles", "whilewhile", "wavefront-tile8", "binary"},
-        {"wf-ww-tile4", "wavefront, while-while, pixels in 4x4 tiles", "whilewhile", "wavefront-tile4", "binary"},
+        {"wf-ww-tile8", "wavefront, while-while, pixels in 8x8 tiles", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_TILE=8"},
+        {"wf-ww-tile4", "wavefront, while-while, pixels in 4x4 tiles", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_TILE=4"},
         {"wf-ww-loop", "wavefront, while-while, lights in one loop", "whilewhile", "wavefront", "binary",
          "-DCLPT_NEE_LOOP"},
         {"wf-ww-restrict", "wavefront, while-while, restrict scene arguments", "whilewhile", "wavefront", "binary",
          "-DCLPT_RESTRICT=restrict"},
         {"ww8x8-restrict", "while-while, 8x8 groups, restrict scene arguments", "whilewhile", "8x8", "binary",
          "-DCLPT_RESTRICT=restrict"},
-        {"wf-ww-g32", "wavefront, while-while, groups of 32", "whilewhile", "wavefront-group32", "binary"},
-        {"wf-ww-g128", "wavefront, while-while, groups of 128", "whilewhile", "wavefront-group128", "binary"},
-        {"wf-ww-g256", "wavefront, while-while, groups of 256", "whilewhile", "wavefront-group256", "binary"},
+        {"wf-ww-g32", "wavefront, while-while, groups of 32", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_GROUP=32"},
+        {"wf-ww-g128", "wavefront, while-while, groups of 128", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_GROUP=128"},
+        {"wf-ww-g256", "wavefront, while-while, groups of 256", "whilewhile", "wavefront", "binary", "",
+         "CLPT_PT_WAVEFRONT_GROUP=256"},
         {"wf-ww-r128", "wavefront, while-while, at most 128 registers", "whilewhile", "wavefront", "binary",
          "-cl-nv-maxrregcount=128"}};
     std::vector<Variant> variants;
@@ -986,21 +995,13 @@ int main(int argc, char** argv) {
         if (*variants[v].stack) setenv("CLPT_TRAV_STACK", variants[v].stack, 1);
         else unsetenv("CLPT_TRAV_STACK");
         // "wavefront": the wavefront kernels (kernels/wavefront.cl), their own 1D launches.
-        // "wavefront-notail": every bounce a stage of its own (CLPT_PT_WAVEFRONT_TAIL=0).
-        const bool wavefront = std::strncmp(variants[v].work_group, "wavefront", 9) == 0;
+        const bool wavefront = std::strcmp(variants[v].work_group, "wavefront") == 0;
         // "default": the renderer's own choice (the wavefront on GPUs, the single kernel on CPUs).
         if (std::strcmp(variants[v].key, "default") == 0) unsetenv("CLPT_PT_WAVEFRONT");
         else setenv("CLPT_PT_WAVEFRONT", wavefront ? "1" : "0", 1);
-        if (std::strcmp(variants[v].work_group, "wavefront-notail") == 0) setenv("CLPT_PT_WAVEFRONT_TAIL", "0", 1);
-        else unsetenv("CLPT_PT_WAVEFRONT_TAIL");
-        // "wavefront-tileT": each chunk's pixels in T×T tiles (CLPT_PT_WAVEFRONT_TILE).
-        if (std::strncmp(variants[v].work_group, "wavefront-tile", 14) == 0)
-          setenv("CLPT_PT_WAVEFRONT_TILE", variants[v].work_group + 14, 1);
-        else unsetenv("CLPT_PT_WAVEFRONT_TILE");
-        // "wavefront-groupN": the wavefront kernels in work-groups of N (CLPT_PT_WAVEFRONT_GROUP).
-        if (std::strncmp(variants[v].work_group, "wavefront-group", 15) == 0)
-          setenv("CLPT_PT_WAVEFRONT_GROUP", variants[v].work_group + 15, 1);
-        else unsetenv("CLPT_PT_WAVEFRONT_GROUP");
+        for (const char* knob : kWavefrontKnobs) unsetenv(knob);
+        if (const char* eq = std::strchr(variants[v].env, '='))
+          setenv(std::string(variants[v].env, eq).c_str(), eq + 1, 1);
         if (*variants[v].work_group && !wavefront) setenv("CLPT_PT_WORKGROUP", variants[v].work_group, 1);
         else unsetenv("CLPT_PT_WORKGROUP");
         r[v] = renderer(ctx, s, int32_t(dev), w, h, 8);
@@ -1009,9 +1010,7 @@ int main(int argc, char** argv) {
       unsetenv("CLPT_TRAV_STACK");
       unsetenv("CLPT_PT_WORKGROUP");
       unsetenv("CLPT_PT_WAVEFRONT");
-      unsetenv("CLPT_PT_WAVEFRONT_TAIL");
-      unsetenv("CLPT_PT_WAVEFRONT_TILE");
-      unsetenv("CLPT_PT_WAVEFRONT_GROUP");
+      for (const char* knob : kWavefrontKnobs) unsetenv(knob);
       unsetenv("CLPT_KERNEL_OPTIONS");
       const std::vector<double> rate = best_rates(r.data(), kVariants, w, h, 3, 0.5 * o.seconds);
       const std::string name = scene_label(path, exists(hdr));
