@@ -365,9 +365,12 @@ cl_program build_program(cl_context context, const DeviceEntry& device, const st
   std::string options = base_options;
   if (const char* extra = std::getenv("CLPT_KERNEL_OPTIONS"); extra && *extra) options += std::string(" ") + extra;
   // CLPT_KERNEL_LOG=1: the build log of every program compiled from source goes to stderr (with
-  // -cl-nv-verbose, NVIDIA's register and spill counts per kernel).
+  // -cl-nv-verbose, NVIDIA's register and spill counts per kernel). CLPT_KERNEL_LOG=time: one
+  // line per program instead, saying whether it came from the cache and how long it took (where
+  // a test or a run spends its time building).
   const char* log_env = std::getenv("CLPT_KERNEL_LOG");
   const bool print_log = log_env && std::strcmp(log_env, "1") == 0;
+  const bool print_time = log_env && std::strcmp(log_env, "time") == 0;
   result.options = options;
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -389,6 +392,9 @@ cl_program build_program(cl_context context, const DeviceEntry& device, const st
         result.from_cache = true;
         result.log = map_log(log, sources);
         result.seconds = elapsed();
+        if (print_time)
+          std::fprintf(stderr, "clpt: kernel program from the cache in %.3f s (%s)\n", result.seconds,
+                       entry.filename().string().c_str());
         return program;
       }
     }
@@ -437,6 +443,9 @@ cl_program build_program(cl_context context, const DeviceEntry& device, const st
     result.log += notes.substr(0, notes.size() - 1);
   }
   result.seconds = elapsed();
+  if (print_time)
+    std::fprintf(stderr, "clpt: kernel program compiled in %.3f s (%s)\n", result.seconds,
+                 entry.empty() ? "no cache" : entry.filename().string().c_str());
   return program;
 }
 

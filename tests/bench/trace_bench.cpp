@@ -79,6 +79,13 @@ std::vector<Variant> all_variants() {
       {"persistent_tnear_trisel", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64", 64, 16},
       {"whilewhile", " -DCLPT_TRAV_WHILE_WHILE", 0, 0},
       {"persistent_whilewhile", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64", 64, 16},
+      // The read-only arguments declared restrict (NVIDIA: loads through the non-coherent cache), and
+      // persistent launches of 32 work-groups per compute unit instead of 16 (occupancy).
+      {"whilewhile_restrict", " -DCLPT_TRAV_WHILE_WHILE -DCLPT_RESTRICT=restrict", 0, 0},
+      {"persistent_tnear_trisel_restrict", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64 -DCLPT_RESTRICT=restrict", 64, 16},
+      {"persistent_whilewhile_restrict", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64 -DCLPT_RESTRICT=restrict", 64, 16},
+      {"persistent_tnear_trisel_g32", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64", 64, 32},
+      {"persistent_whilewhile_g32", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64", 64, 32},
       {"wide", "", 0, 0, true},
       {"wide_scalar", " -DCLPT_BVH_WIDE_SCALAR", 0, 0, true},
       {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},

@@ -27,6 +27,8 @@
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
 #   multi   NVIDIA, PoCL and both together (issue #9)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
+#   trace   clpt_trace_bench on NVIDIA, DamagedHelmetGrid, once per ';'-separated argument list of
+#           CLPT_GPU_TRACE_RUNS (default "--variants all"), e.g. "--variants a,b;--variants a,b --tile 8"
 #   leaf    clpt_trace_bench --leaf 1|2|4|8 on NVIDIA: the BVH's leaf size, four variants
 #   widek   clpt_trace_bench --wide-children 8|4 --work on NVIDIA: the wide BVH's node width
 #   stack   clpt_bench --only stack on NVIDIA: the path tracer's traversal (slot, t-near, while-while, wide),
@@ -40,6 +42,8 @@
 #           a .tar.xz of a site-packages folder holding mitsuba and drjit for the machine's Python)
 #   ab      CLPT_GPU_AB_KERNELS (other commits' kernels/ folders) against this tree's, same host
 #   hostile the hostile-ray stress tests on NVIDIA, failures in full
+#   diag    where a test's time goes on NVIDIA: References.CornellBoxAgreesWithMitsuba alone, with each
+#           integrator, every program load timed (CLPT_KERNEL_LOG=time); the driver's JIT cache
 #   stress  the stress suite's long run on NVIDIA (CLPT_STRESS_LONG=1, CLPT_GPU_STRESS_FACTOR, default 8;
 #           CLPT_GPU_STRESS_TIMEOUT, default 420 s; CLPT_GPU_STRESS_FILTER: a --gtest_filter, e.g.
 #           'Degenerate.*:Scale*' for the rendered paths without the host-checked ray sections)
@@ -107,6 +111,24 @@ rc=$?
 note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
 grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/logs/ctest-nvidia.log" | tee -a "$summary"
+fi
+
+# ---- Where a test's time goes (one test alone, each program load timed) ----
+if want diag; then
+  note ""; note "### diag: HOME=${HOME:-unset} CUDA_CACHE_PATH=${CUDA_CACHE_PATH:-unset} CUDA_CACHE_MAXSIZE=${CUDA_CACHE_MAXSIZE:-unset}"
+  note "JIT cache: $(du -sh "${CUDA_CACHE_PATH:-${HOME:-/nonexistent}/.nv/ComputeCache}" 2>&1 | tail -1)"
+  for wf in 1 0; do
+    t0=$(date +%s.%N)
+    CLPT_PT_WAVEFRONT=$wf CLPT_KERNEL_LOG=time timeout $(cap 120) "$build/tests/test_references" \
+      --gtest_filter=References.CornellBoxAgreesWithMitsuba > "$out/logs/diag-wf$wf.log" 2> "$out/logs/diag-wf$wf.err"
+    rc_=$?
+    note "CLPT_PT_WAVEFRONT=$wf References.CornellBoxAgreesWithMitsuba: exit $rc_, $(awk "BEGIN {printf \"%.1f\", $(date +%s.%N) - $t0}") s;" \
+      "$(grep -c 'from the cache' "$out/logs/diag-wf$wf.err") programs from the cache in" \
+      "$(grep 'from the cache' "$out/logs/diag-wf$wf.err" | awk '{s+=$(NF-2)} END {print s+0}') s," \
+      "$(grep -c 'compiled in' "$out/logs/diag-wf$wf.err") compiled in" \
+      "$(grep 'compiled in' "$out/logs/diag-wf$wf.err" | awk '{s+=$(NF-2)} END {print s+0}') s"
+  done
+  note "JIT cache after: $(du -sh "${CUDA_CACHE_PATH:-${HOME:-/nonexistent}/.nv/ComputeCache}" 2>&1 | tail -1)"
 fi
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
@@ -196,6 +218,19 @@ if want variants; then
     "$shared/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf" \
     "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/variants.md" 2>&1
   rc_=$?; note ""; note "### clpt_trace_bench --device nvidia --variants all (exit $rc_)"; cat "$out/logs/variants.md" >> "$summary"
+fi
+# Traversal-only runs on the ~1 M-triangle scene (issue #3's incoherent-ray target), one per list.
+if want trace; then
+  IFS=';' read -r -a trace_runs <<< "${CLPT_GPU_TRACE_RUNS:---variants all}"
+  i=0
+  for args in "${trace_runs[@]}"; do
+    i=$((i + 1))
+    # shellcheck disable=SC2086  # the list's words are clpt_trace_bench's arguments
+    timeout $(cap 150) "$build/tests/bench/clpt_trace_bench" --device nvidia --reps 3 $args \
+      "$shared/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf" > "$out/logs/trace-run$i.md" 2>&1
+    rc_=$?; note ""; note "### clpt_trace_bench --device nvidia --reps 3 $args DamagedHelmetGrid (exit $rc_)"
+    cat "$out/logs/trace-run$i.md" >> "$summary"
+  done
 fi
 # BVH leaf size (issue #3): the binary build's leaves split down to 1, 2, 4 (default), 8 triangles.
 if want leaf; then
