@@ -136,6 +136,7 @@ std::vector<DeviceEntry> enumerate_devices() {
       info.global_memory_bytes = device_value<cl_ulong>(device, CL_DEVICE_GLOBAL_MEM_SIZE);
       info.max_allocation_bytes = device_value<cl_ulong>(device, CL_DEVICE_MAX_MEM_ALLOC_SIZE);
       info.platform_index = p;
+      entry.shared_context = std::make_shared<SharedContext>(platforms[p], device);
       result.push_back(entry);
     }
   }
@@ -184,13 +185,37 @@ uint32_t select_device(const std::vector<DeviceEntry>& devices, const std::strin
 
 // ---- DeviceQueue ----
 
+namespace {
+cl_context create_context(cl_platform_id platform, cl_device_id device, const std::string& on) {
+  const cl_context_properties properties[] = {
+      CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(platform), 0};
+  cl_int err = CL_SUCCESS;
+  cl_context context = clCreateContext(properties, 1, &device, nullptr, nullptr, &err);
+  check_cl(err, "clCreateContext", "creating an OpenCL context" + on);
+  return context;
+}
+}  // namespace
+
+SharedContext::~SharedContext() {
+  if (context_) clReleaseContext(context_);
+}
+
+cl_context SharedContext::get(const std::string& on) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!context_) context_ = create_context(platform_, device_, on);
+  return context_;
+}
+
 DeviceQueue::DeviceQueue(const DeviceEntry& device) : device_(device) {
   const std::string on = std::string(" on ") + device.info.name;
-  const cl_context_properties properties[] = {
-      CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(device.platform), 0};
   cl_int err = CL_SUCCESS;
-  context_ = clCreateContext(properties, 1, &device.device, nullptr, nullptr, &err);
-  check_cl(err, "clCreateContext", "creating an OpenCL context" + on);
+  if (device.shared_context && device.shared_context->device() == device.device) {
+    cl_context shared = device.shared_context->get(on);
+    check_cl(clRetainContext(shared), "clRetainContext", "sharing the OpenCL context" + on);
+    context_ = shared;
+  } else {
+    context_ = create_context(device.platform, device.device, on);
+  }
   // The OpenCL 1.2 entry point (NVIDIA's driver is 3.0, PoCL's 1.2–3.0; both keep it). In order;
   // profiling on, so launch times come from events rather than host clocks.
   queue_ = clCreateCommandQueue(context_, device.device, CL_QUEUE_PROFILING_ENABLE, &err);

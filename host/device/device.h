@@ -2,6 +2,8 @@
 // program builds specialised by -D options, and the on-disk program binary cache.
 #pragma once
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -22,14 +24,39 @@ const char* cl_error_name(cl_int code);
 // CL_MEM_OBJECT_ALLOCATION_FAILURE, else CLPT_ERROR_DEVICE.
 void check_cl(cl_int code, const char* call, const std::string& what);
 
+// One OpenCL context for a device, made on first use and shared by every DeviceQueue of the
+// entries that hold it (an entry of enumerate_devices and its copies), released with the last of
+// them. NVIDIA's driver makes a CUDA context for each cl_context, about 0.2 s and its own memory
+// each, and time-slices the GPU between contexts; queues of one context run as streams side by side.
+class SharedContext {
+ public:
+  SharedContext(cl_platform_id platform, cl_device_id device) : platform_(platform), device_(device) {}
+  ~SharedContext();
+  SharedContext(const SharedContext&) = delete;
+  SharedContext& operator=(const SharedContext&) = delete;
+  // The device it is for: an entry copied and given another device (a sub-device) must not use it.
+  cl_device_id device() const { return device_; }
+  // The context (created on the first call; thread-safe); the caller retains what it keeps.
+  cl_context get(const std::string& on);
+
+ private:
+  cl_platform_id platform_;
+  cl_device_id device_;
+  std::mutex mutex_;
+  cl_context context_ = nullptr;
+};
+
 struct DeviceEntry {
   cl_platform_id platform = nullptr;
   cl_device_id device = nullptr;
   clpt_device_info info{};
+  // Set by enumerate_devices. Null, or made for another device (an entry copied and given a
+  // sub-device): each DeviceQueue creates a context of its own.
+  std::shared_ptr<SharedContext> shared_context;
 };
 
 // All devices of all platforms, platform order then device order. No platform is not an error
-// (empty list); a failing query of one platform is skipped.
+// (empty list); a failing query of one platform is skipped. Each entry carries a SharedContext.
 std::vector<DeviceEntry> enumerate_devices();
 
 // spec: "" / "default" → first GPU, else first CPU, else first device; "gpu" / "cpu" → first of that
@@ -126,7 +153,8 @@ void set_kernel_args_at(cl_kernel kernel, const char* name, cl_uint index, const
 }
 
 // ---- RAII for the objects a client holds ----
-// A context + in-order queue on one device.
+// A context + in-order queue on one device: the entry's shared context where it has one (retained),
+// else a context of its own; the queue is always its own.
 class DeviceQueue {
  public:
   explicit DeviceQueue(const DeviceEntry& device);  // throws on failure

@@ -17,10 +17,10 @@
 # $OUT gets summary.md (everything measured), logs.tar.gz and the two renders.
 #
 # CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
-# work can be split over several 10-minute calls; CLPT_GPU_DEADLINE (default 560 s) caps the whole
+# work can be split over several 10-minute calls; CLPT_GPU_DEADLINE (default 580 s) caps the whole
 # script, every step's timeout cut to the time left:
 #   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
-#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default all, on NVIDIA all but features; CLPT_GPU_BENCH_TIMEOUT, default
+#   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default issue #3's, "all": all but features; CLPT_GPU_BENCH_TIMEOUT, default
 #           240 s; CLPT_GPU_FEATURE_SCENES: --feature-scenes) and clpt_trace_bench on each of
 #           CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
@@ -61,11 +61,11 @@ summary=$out/summary.md
 note() { echo "$*" | tee -a "$summary"; }
 sections=" ${CLPT_GPU_SECTIONS:-ctest bench pt multi} "
 want() { [[ "$sections" == *" $1 "* ]]; }
-# The whole script ends within CLPT_GPU_DEADLINE seconds (default 560, inside the device tool's
+# The whole script ends within CLPT_GPU_DEADLINE seconds (default 580, inside the device tool's
 # 10-minute call): every step's timeout is capped by the time left, so a call that runs out still
 # writes its summary, and a cut step shows as exit 124.
 script_start=$(date +%s)
-deadline=${CLPT_GPU_DEADLINE:-560}
+deadline=${CLPT_GPU_DEADLINE:-580}
 cap() {
   local left=$(( deadline - ($(date +%s) - script_start) - 10 ))
   (( left < 1 )) && left=1
@@ -127,17 +127,21 @@ if want diag; then
       "$(grep 'from the cache' "$out/logs/diag-wf$wf.err" | awk '{s+=$(NF-2)} END {print s+0}') s," \
       "$(grep -c 'compiled in' "$out/logs/diag-wf$wf.err") compiled in" \
       "$(grep 'compiled in' "$out/logs/diag-wf$wf.err" | awk '{s+=$(NF-2)} END {print s+0}') s"
+    grep -h "renders of" "$out/logs/diag-wf$wf.log" | tee -a "$summary"
   done
   note "JIT cache after: $(du -sh "${CUDA_CACHE_PATH:-${HOME:-/nonexistent}/.nv/ComputeCache}" 2>&1 | tail -1)"
 fi
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
-# CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks (to fit one 10-minute call).
-# Unset CLPT_GPU_BENCH_ONLY: every section, but on NVIDIA not "features" (about 75 s a scene there,
-# most of it compiling the every-feature kernels: a call of its own, CLPT_GPU_BENCH_ONLY=features).
+# CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks.
+# Unset CLPT_GPU_BENCH_ONLY: what issue #3 asks for, so that the default sections fit one call: on
+# NVIDIA the kernel builds (cold and cached), 512² samples/s, the BVH and upload, Cornell against
+# Mitsuba; on PoCL 512² samples/s and the BVH. CLPT_GPU_BENCH_ONLY=all: every section but
+# "features" (about 75 s a scene on NVIDIA, most of it compiling: CLPT_GPU_BENCH_ONLY=features).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   only=${CLPT_GPU_BENCH_ONLY:-}
-  [ -z "$only" ] && [ "$dev" = nvidia ] && only=build,spp,bvh,error,sampler,textures,layout,env
+  [ -z "$only" ] && { [ "$dev" = nvidia ] && only=build,spp,bvh,error || only=spp,bvh; }
+  [ "$only" = all ] && only=build,spp,bvh,error,sampler,textures,layout,env
   timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${only:+--only "$only"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1

@@ -901,3 +901,51 @@ TEST(DeviceQueue, HoldsContextAndProfilingQueue) {
   EXPECT_TRUE(props & CL_QUEUE_PROFILING_ENABLE);
   EXPECT_FALSE(props & CL_QUEUE_OUT_OF_ORDER_EXEC_MODE_ENABLE);
 }
+
+// An enumerated device's queues share one context (NVIDIA makes a CUDA context per cl_context,
+// about 0.2 s each), each with a queue of its own; the context outlives the entry while a queue
+// holds it. An entry without a shared context, or one copied and given another device, gets its own.
+TEST(DeviceQueue, QueuesOfAnEntryShareItsContext) {
+  REQUIRE_DEVICE();
+  ASSERT_NE(device->shared_context, nullptr);
+  std::unique_ptr<clpt::DeviceQueue> a;
+  {
+    clpt::DeviceEntry copy = *device;
+    a = std::make_unique<clpt::DeviceQueue>(copy);
+  }
+  clpt::DeviceQueue b(*device);
+  EXPECT_EQ(a->context(), b.context());
+  EXPECT_NE(a->queue(), b.queue());
+  cl_uint refs = 0;
+  ASSERT_EQ(clGetContextInfo(b.context(), CL_CONTEXT_REFERENCE_COUNT, sizeof(refs), &refs, nullptr), CL_SUCCESS);
+  EXPECT_GE(refs, 3u);  // the shared holder's and the two queues'
+
+  clpt::DeviceEntry own = *device;
+  own.shared_context.reset();
+  clpt::DeviceQueue c(own);
+  EXPECT_NE(c.context(), b.context());
+  clpt::DeviceEntry other = *device;
+  other.shared_context = std::make_shared<clpt::SharedContext>(device->platform, nullptr);  // for another device
+  clpt::DeviceQueue d(other);
+  EXPECT_NE(d.context(), b.context());
+  EXPECT_NE(d.context(), nullptr);
+
+  // A kernel built and run in the shared context through the second queue while the first holds it.
+  const char* src = "kernel void seven(global int* out) { out[get_global_id(0)] = 7; }";
+  cl_int err = CL_SUCCESS;
+  cl_program p = clCreateProgramWithSource(b.context(), 1, &src, nullptr, &err);
+  ASSERT_EQ(err, CL_SUCCESS);
+  ASSERT_EQ(clBuildProgram(p, 1, &device->device, "", nullptr, nullptr), CL_SUCCESS);
+  cl_kernel k = clCreateKernel(p, "seven", &err);
+  ASSERT_EQ(err, CL_SUCCESS);
+  clpt::DeviceBuffer out(a->context(), CL_MEM_READ_WRITE, 4 * sizeof(int), nullptr, "out");
+  const cl_mem m = out.get();
+  ASSERT_EQ(clSetKernelArg(k, 0, sizeof(m), &m), CL_SUCCESS);
+  const size_t n = 4;
+  ASSERT_EQ(clEnqueueNDRangeKernel(b.queue(), k, 1, nullptr, &n, nullptr, 0, nullptr, nullptr), CL_SUCCESS);
+  int host[4] = {0, 0, 0, 0};
+  ASSERT_EQ(clEnqueueReadBuffer(b.queue(), m, CL_TRUE, 0, sizeof(host), host, 0, nullptr, nullptr), CL_SUCCESS);
+  for (int v : host) EXPECT_EQ(v, 7);
+  clReleaseKernel(k);
+  clReleaseProgram(p);
+}

@@ -11,6 +11,7 @@
 // 2. Blender Cycles (../shared/references, skipped when absent): relative MSE with a stated bound,
 //    where the material models differ (Cycles' Principled BSDF) or are exactly Lambert.
 // flags = 0 throughout (clpt's single-scattering BRDF, no energy compensation), the default sampler.
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <cstdio>
@@ -117,6 +118,14 @@ std::vector<std::vector<float>> render_batches(clpt_scene scene, const RenderSet
                                                uint32_t seed0) {
   std::vector<std::vector<float>> out;
   clpt_context ctx = clpt_test::api_fixture().ctx;
+  // Where the time goes (printed once per call): creating renderers, rendering, reading, releasing.
+  using clock = std::chrono::steady_clock;
+  double phase[4] = {0, 0, 0, 0};
+  auto lap = [t = clock::now()](double* acc) mutable {
+    const clock::time_point now = clock::now();
+    *acc += std::chrono::duration<double>(now - t).count();
+    t = now;
+  };
   for (int k = 0; k < batches; ++k) {
     clpt_renderer_settings rs;
     clpt_renderer_settings_default(&rs);
@@ -138,12 +147,18 @@ std::vector<std::vector<float>> render_batches(clpt_scene scene, const RenderSet
       env.rotation_deg = s.hdri_rotation;
       EXPECT_EQ(clpt_renderer_set_environment(r, &env), CLPT_OK) << clpt_renderer_last_error(r);
     }
+    lap(&phase[0]);
     EXPECT_EQ(clpt_renderer_render(r, spp), CLPT_OK) << clpt_renderer_last_error(r);
+    lap(&phase[1]);
     std::vector<float> img(size_t(s.width) * s.height * 4);
     EXPECT_EQ(clpt_renderer_read_linear(r, img.data(), img.size()), CLPT_OK) << clpt_renderer_last_error(r);
+    lap(&phase[2]);
     clpt_renderer_release(r);
+    lap(&phase[3]);
     out.push_back(std::move(img));
   }
+  std::printf("  %d renders of %u spp at %ux%u: create %.3f s, render %.3f s, read %.3f s, release %.3f s\n", batches,
+              spp, s.width, s.height, phase[0], phase[1], phase[2], phase[3]);
   return out;
 }
 
