@@ -86,6 +86,12 @@ std::vector<Variant> all_variants() {
       {"persistent_whilewhile_restrict", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64 -DCLPT_RESTRICT=restrict", 64, 16},
       {"persistent_tnear_trisel_g32", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64", 64, 32},
       {"persistent_whilewhile_g32", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_WHILE_WHILE -DCLPT_TRAV_WG=64", 64, 32},
+      // Register caps (NVIDIA's -cl-nv-maxrregcount; skipped on other platforms) with as many
+      // persistent work-groups of 64 as the SM's 65536 registers then hold: occupancy for latency.
+      {"persistent_tnear_trisel_r64", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64 -cl-nv-maxrregcount=64", 64, 16},
+      {"persistent_tnear_trisel_g20_r48", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64 -cl-nv-maxrregcount=48", 64, 20},
+      {"persistent_tnear_trisel_g24_r40", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64 -cl-nv-maxrregcount=40", 64, 24},
+      {"persistent_tnear_trisel_g32_r32", " -DCLPT_TRAV_PERSISTENT -DCLPT_TRAV_STACK_TNEAR -DCLPT_TRI_SELECT -DCLPT_TRAV_WG=64 -cl-nv-maxrregcount=32", 64, 32},
       {"wide", "", 0, 0, true},
       {"wide_scalar", " -DCLPT_BVH_WIDE_SCALAR", 0, 0, true},
       {"wide_rayspace", " -DCLPT_BVH_WIDE_RAYSPACE", 0, 0, true},
@@ -329,6 +335,14 @@ int main(int argc, char** argv) {
     auto devices = clpt::enumerate_devices();
     const clpt::DeviceEntry& dev = devices.at(clpt::select_device(devices, device));
     clpt::DeviceQueue q(dev);
+    // NVIDIA's build options (-cl-nv-*) only where NVIDIA's compiler takes them.
+    if (std::strstr(dev.info.platform, "NVIDIA") == nullptr) {
+      for (size_t i = variants.size(); i-- > 1;)
+        if (variants[i].defines.find("-cl-nv") != std::string::npos) {
+          std::fprintf(stderr, "clpt_trace_bench: variant %s skipped (NVIDIA build options)\n", variants[i].name.c_str());
+          variants.erase(variants.begin() + long(i));
+        }
+    }
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
     std::printf("binary BVH of %d SAH bins (--bins), leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
