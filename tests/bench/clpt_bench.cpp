@@ -607,20 +607,30 @@ int main(int argc, char** argv) {
   }
 
   if (want("spp")) {
-    section("Path tracing throughput (max depth 16, 512x512)");
-    std::printf("| scene | triangles | spp measured | Msamples/s |\n|---|---:|---:|---:|\n");
+    // With each scene's host-to-device upload (BVH, geometry, shading data, textures; the
+    // renderer's stats) and the device memory it takes.
+    section("Path tracing throughput (max depth 16, 512x512) and scene upload");
+    std::printf("| scene | triangles | upload s | device MiB | spp measured | Msamples/s |\n|---|---:|---:|---:|---:|---:|\n");
+    const std::string spheres = o.shared + "/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf";
     std::vector<std::string> scenes = {""};
-    if (exists(helmet)) scenes.push_back(helmet);
-    else std::printf("(DamagedHelmet skipped: %s not found)\n", helmet.c_str());
+    for (const std::string& p : {helmet, spheres, grid}) {
+      if (exists(p)) scenes.push_back(p);
+      else std::printf("(%s skipped: not found)\n", p.c_str());
+    }
     for (const std::string& path : scenes) {
       clpt_scene s = load(ctx, path);
       clpt_scene_info si;
       clpt_scene_get_info(s, &si);
       clpt_renderer r = renderer(ctx, s, int32_t(dev), 512, 512, 16);
+      clpt_render_stats st;
+      clpt_renderer_get_stats(r, &st);
+      const double mib = double(st.device_bytes_bvh + st.device_bytes_geometry + st.device_bytes_shading +
+                                st.device_bytes_textures + st.device_bytes_film) / (1024.0 * 1024.0);
       uint32_t spp = 0;
       double rate = samples_per_second(r, 512, 512, o.seconds, &spp);
-      std::printf("| %s | %llu | %u | %.3f |\n", path.empty() ? "Cornell box (built in)" : "DamagedHelmet.cam.gltf",
-                  (unsigned long long)si.triangle_count, spp, rate / 1e6);
+      std::printf("| %s | %llu | %.4f | %.1f | %u | %.3f |\n",
+                  path.empty() ? "Cornell box (built in)" : path.substr(path.find_last_of('/') + 1).c_str(),
+                  (unsigned long long)si.triangle_count, st.upload_seconds, mib, spp, rate / 1e6);
       clpt_renderer_release(r);
       clpt_scene_release(s);
     }

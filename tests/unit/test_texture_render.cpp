@@ -238,6 +238,32 @@ TEST(TexturedRender, CheckerShowsItsTexelsAfterSrgbDecoding) {
   EXPECT_GT(n, 500) << "most pixels lie inside one texel";
 }
 
+// The renderer's stats count the texture memory on the device: at least the 4×4 RGBA8 texels of a
+// textured scene, nothing for the untextured default scene.
+TEST(TexturedRender, StatsCountTheTextureBytes) {
+  REQUIRE_DEVICE();
+  clpt_renderer_settings rs;
+  clpt_renderer_settings_default(&rs);
+  rs.width = rs.height = 8;
+  clpt_scene textured = load_scene(emissive_scene(distinct_4x4(), kNearest, UvRange(), "", 2.0f));
+  clpt_scene plain = nullptr;
+  ASSERT_NE(textured, nullptr);
+  ASSERT_EQ(clpt_scene_load_default(fixture().ctx, &plain), CLPT_OK);
+  for (clpt_scene s : {textured, plain}) {
+    clpt_renderer r = nullptr;
+    ASSERT_EQ(clpt_renderer_create(fixture().ctx, s, fixture().device, &rs, &r), CLPT_OK)
+        << clpt_context_last_error(fixture().ctx);
+    clpt_render_stats st;
+    ASSERT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
+    if (s == textured) EXPECT_GE(st.device_bytes_textures, 4u * 4u * 4u);
+    else EXPECT_EQ(st.device_bytes_textures, 0u);
+    EXPECT_GT(st.device_bytes_bvh, 0u);
+    clpt_renderer_release(r);
+  }
+  clpt_scene_release(textured);
+  clpt_scene_release(plain);
+}
+
 TEST(TexturedRender, LinearFilteringBlendsDecodedTexels) {
   REQUIRE_DEVICE();
   const Image8 im = distinct_4x4();

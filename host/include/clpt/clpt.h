@@ -239,6 +239,7 @@ typedef struct clpt_render_stats {
   char build_options[1024];      /* the -D options the kernel was built with */
   uint64_t nonfinite_samples;    /* samples whose radiance was NaN or Inf, dropped (as black) since
                                     the film was last cleared; 0 in a healthy render */
+  uint64_t device_bytes_textures;/* texture records, mip levels and texels */
 } clpt_render_stats;
 
 CLPT_API clpt_status clpt_renderer_get_stats(clpt_renderer renderer, clpt_render_stats* stats);
