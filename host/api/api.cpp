@@ -280,6 +280,8 @@ clpt_status clpt_renderer_get_stats(clpt_renderer r, clpt_render_stats* stats) {
   stats->device_bytes_shading = s.bytes_shading;
   stats->device_bytes_film = s.bytes_film;
   stats->device_bytes_textures = s.bytes_textures;
+  stats->launches = s.launches;
+  stats->max_launch_seconds = s.max_launch_seconds;
   std::snprintf(stats->build_options, sizeof(stats->build_options), "%s", s.build_options.c_str());
   stats->nonfinite_samples = s.nonfinite_samples;
   return CLPT_OK;

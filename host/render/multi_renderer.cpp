@@ -342,6 +342,7 @@ const RendererStats& MultiRenderer::stats() const {
     merged_stats_.kernel_from_cache = merged_stats_.kernel_from_cache && s.kernel_from_cache;
     merged_stats_.upload_seconds = std::max(merged_stats_.upload_seconds, s.upload_seconds);
     merged_stats_.launches += s.launches;
+    merged_stats_.max_launch_seconds = std::max(merged_stats_.max_launch_seconds, s.max_launch_seconds);
     merged_stats_.nonfinite_samples += s.nonfinite_samples;
   }
   merged_stats_.render_seconds = wall_seconds_;

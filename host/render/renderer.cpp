@@ -551,6 +551,7 @@ bool Renderer::render(uint32_t samples, const std::atomic<bool>& cancel) {
       dt += dtb;
       dt_band_max = std::max(dt_band_max, dtb);
       ++stats_.launches;
+      if (!first_pass) stats_.max_launch_seconds = std::max(stats_.max_launch_seconds, dtb);
     }
     stats_.render_seconds += dt;
     if (ranges_.empty() || ranges_.back().second != next_sample_)

@@ -50,6 +50,10 @@ struct RendererStats {
   uint64_t bytes_textures = 0;  // texels (all mip levels) and texture descriptors; not in shading
   std::string build_options;
   uint64_t launches = 0;  // kernel launches of render() so far
+  // The longest launch after the renderer's first pass (which also pays for the driver's first
+  // launch): a band of a pass; with the wavefront, a band's whole sequence of stage kernels, so an
+  // upper bound on any one kernel's run time (what a display GPU's watchdog limits).
+  double max_launch_seconds = 0.0;
   // Samples whose radiance came out NaN or Inf, dropped (as black) by the kernel, since the film
   // was last cleared. Zero in every test: tests/unit/test_render.cpp and the stress suite assert it.
   uint64_t nonfinite_samples = 0;

@@ -666,6 +666,42 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (want("launch")) {
+    // Issue #3 item 5: every launch well under a display GPU's watchdog (about 2 s on Windows, 100 ms
+    // the issue's bound at 4K). The renderer sizes its launches from their measured time (0.03 s
+    // on GPUs); this renders 3840x2160 for a while and reports the longest launch after the first
+    // pass (clpt_render_stats.max_launch_seconds: with the wavefront a band's whole sequence of
+    // stage kernels, so a bound on each of them).
+    section("Launch length at 3840x2160 (display watchdogs)");
+    if (di.type != CLPT_DEVICE_GPU) {
+      std::printf("skipped: not a GPU\n");
+    } else {
+      const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
+      std::printf("| scene | max depth | spp | launches | mean launch ms | longest launch ms | Msamples/s |\n"
+                  "|---|---:|---:|---:|---:|---:|---:|\n");
+      std::vector<std::string> scenes = {""};
+      for (const std::string& p : {helmet, grid})
+        if (exists(p)) scenes.push_back(p);
+      for (const std::string& path : scenes) {
+        clpt_scene s = load(ctx, path);
+        for (uint32_t depth : {8u, 65u}) {
+          clpt_renderer r = renderer(ctx, s, int32_t(dev), 3840, 2160, depth);
+          if (path == helmet && exists(hdr)) clpt_renderer_set_environment_map(r, hdr.c_str());
+          uint32_t spp = 0;
+          const double rate = samples_per_second(r, 3840, 2160, o.seconds, &spp);
+          clpt_render_stats st;
+          clpt_renderer_get_stats(r, &st);
+          std::printf("| %s | %u | %u | %llu | %.2f | %.2f | %.3f |\n", scene_label(path, path == helmet && exists(hdr)).c_str(),
+                      depth, spp, (unsigned long long)st.launches,
+                      st.launches ? 1e3 * st.render_seconds / double(st.launches) : 0.0, 1e3 * st.max_launch_seconds,
+                      rate / 1e6);
+          clpt_renderer_release(r);
+        }
+        clpt_scene_release(s);
+      }
+    }
+  }
+
   if (want("error")) {
     section("Cornell box vs Mitsuba 3 (16384 spp, Lambert), 256x256, max depth 65");
     const std::string ref_path = o.shared + "/references/CornellBox/mitsuba_16384spp.exr";

@@ -135,13 +135,13 @@ fi
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
 # CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks.
 # Unset CLPT_GPU_BENCH_ONLY: what issue #3 asks for, so that the default sections fit one call: on
-# NVIDIA the kernel builds (cold and cached), 512² samples/s, the BVH and upload, Cornell against
-# Mitsuba; on PoCL 512² samples/s and the BVH. CLPT_GPU_BENCH_ONLY=all: every section but
+# NVIDIA the kernel builds (cold and cached), 512² samples/s and each scene's upload, the BVH,
+# Cornell against Mitsuba, the longest launch at 4K (watchdogs); on PoCL 512² samples/s and the BVH. CLPT_GPU_BENCH_ONLY=all: every section but
 # "features" (about 75 s a scene on NVIDIA, most of it compiling: CLPT_GPU_BENCH_ONLY=features).
 want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   only=${CLPT_GPU_BENCH_ONLY:-}
-  [ -z "$only" ] && { [ "$dev" = nvidia ] && only=build,spp,bvh,error || only=spp,bvh; }
-  [ "$only" = all ] && only=build,spp,bvh,error,sampler,textures,layout,env
+  [ -z "$only" ] && { [ "$dev" = nvidia ] && only=build,spp,bvh,error,launch || only=spp,bvh; }
+  [ "$only" = all ] && only=build,spp,bvh,error,launch,sampler,textures,layout,env
   timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${only:+--only "$only"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1

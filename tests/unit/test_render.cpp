@@ -55,6 +55,12 @@ Film render(clpt_scene scene, uint32_t w, uint32_t h, uint32_t spp, uint32_t see
   clpt_render_stats st;
   EXPECT_EQ(clpt_renderer_get_stats(r, &st), CLPT_OK);
   EXPECT_EQ(st.nonfinite_samples, 0u) << "samples dropped as NaN/Inf";
+  EXPECT_GE(st.launches, 1u);
+  EXPECT_GE(st.max_launch_seconds, 0.0);
+  EXPECT_LE(st.max_launch_seconds, st.render_seconds) << "one launch cannot outlast all of them";
+  if (st.launches == 1) {
+    EXPECT_EQ(st.max_launch_seconds, 0.0) << "the first pass is not counted";
+  }
   f.width = w;
   f.height = h;
   f.sums.resize(size_t(w) * h * 4);

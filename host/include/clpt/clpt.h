@@ -240,6 +240,9 @@ typedef struct clpt_render_stats {
   uint64_t nonfinite_samples;    /* samples whose radiance was NaN or Inf, dropped (as black) since
                                     the film was last cleared; 0 in a healthy render */
   uint64_t device_bytes_textures;/* texture records, mip levels and texels */
+  uint64_t launches;             /* kernel launches (passes or row bands of passes) so far */
+  double max_launch_seconds;     /* the longest of them after the first pass: adaptive launches
+                                    keep it near 0.03 s on GPUs (display watchdogs), 0.25 s on CPUs */
 } clpt_render_stats;
 
 CLPT_API clpt_status clpt_renderer_get_stats(clpt_renderer renderer, clpt_render_stats* stats);
