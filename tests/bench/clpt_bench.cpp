@@ -571,13 +571,16 @@ int main(int argc, char** argv) {
     for (const std::string& path : scenes) {
       clpt_scene s = load(ctx, path);
       const bool lit = !path.empty() && exists(hdr);
-      // CLPT_BENCH_BUILD_KERNELS=mega: the single kernel only (run.sh's compile section, to fit a call).
+      // CLPT_BENCH_BUILD_KERNELS=mega: the single kernel only; =nosplit: not the six programs at
+      // once (run.sh, to fit a call).
       const char* which = std::getenv("CLPT_BENCH_BUILD_KERNELS");
       const bool mega_only = which && std::strcmp(which, "mega") == 0;
+      const bool no_split = which && std::strcmp(which, "nosplit") == 0;
       // The single kernel, the wavefront as one program, and as six built at once (split).
       for (const char* mode : {"0", "1", "split"}) {
         const char* wavefront = mode[0] == '0' ? "0" : "1";
         if (mega_only && wavefront[0] == '1') continue;
+        if (no_split && std::strcmp(mode, "split") == 0) continue;
         setenv("CLPT_PT_WAVEFRONT", wavefront, 1);
         if (std::strcmp(mode, "split") == 0) setenv("CLPT_PT_WAVEFRONT_BUILD", "split", 1);
         else unsetenv("CLPT_PT_WAVEFRONT_BUILD");
@@ -611,9 +614,8 @@ int main(int argc, char** argv) {
     // renderer's stats) and the device memory it takes.
     section("Path tracing throughput (max depth 16, 512x512) and scene upload");
     std::printf("| scene | triangles | upload s | device MiB | spp measured | Msamples/s |\n|---|---:|---:|---:|---:|---:|\n");
-    const std::string spheres = o.shared + "/scenes/MetalRoughSpheresGrid/PBR_RoughnessMetallicLevels.cam.gltf";
     std::vector<std::string> scenes = {""};
-    for (const std::string& p : {helmet, spheres, grid}) {
+    for (const std::string& p : {helmet, grid}) {
       if (exists(p)) scenes.push_back(p);
       else std::printf("(%s skipped: not found)\n", p.c_str());
     }
@@ -688,7 +690,7 @@ int main(int argc, char** argv) {
           clpt_renderer r = renderer(ctx, s, int32_t(dev), 3840, 2160, depth);
           if (path == helmet && exists(hdr)) clpt_renderer_set_environment_map(r, hdr.c_str());
           uint32_t spp = 0;
-          const double rate = samples_per_second(r, 3840, 2160, o.seconds, &spp);
+          const double rate = samples_per_second(r, 3840, 2160, o.seconds / 3.0, &spp);
           clpt_render_stats st;
           clpt_renderer_get_stats(r, &st);
           std::printf("| %s | %u | %u | %llu | %.2f | %.2f | %.3f |\n", scene_label(path, path == helmet && exists(hdr)).c_str(),

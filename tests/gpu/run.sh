@@ -25,7 +25,7 @@
 #           CLPT_GPU_DEVICES (default "nvidia cpu")
 #   pt      clpt_bench --only pt (1080p path tracing, time to relMSE 1e-3 at 512²) on NVIDIA, once per
 #           BVH layout in CLPT_GPU_PT_BVH (default "binary"; "binary wide" adds the 8-wide BVH)
-#   multi   NVIDIA, PoCL and both together (issue #9)
+#   multi   NVIDIA, PoCL and both together (issue #9), CLPT_GPU_MULTI_TIME seconds each (default 6)
 #   variants clpt_trace_bench --variants all on NVIDIA (traversal variants, issue #3)
 #   trace   clpt_trace_bench on NVIDIA, DamagedHelmetGrid, once per ';'-separated argument list of
 #           CLPT_GPU_TRACE_RUNS (default "--variants all"), e.g. "--variants a,b;--variants a,b --tile 8"
@@ -142,7 +142,10 @@ want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   only=${CLPT_GPU_BENCH_ONLY:-}
   [ -z "$only" ] && { [ "$dev" = nvidia ] && only=build,spp,bvh,error,launch || only=spp,bvh; }
   [ "$only" = all ] && only=build,spp,bvh,error,launch,sampler,textures,layout,env
-  timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
+  # The default leaves out the cold build of the six wavefront programs at once (opt-in; the
+  # compile section has it).
+  build_kernels=${CLPT_BENCH_BUILD_KERNELS:-}; [ -z "${CLPT_GPU_BENCH_ONLY:-}" ] && build_kernels=${build_kernels:-nosplit}
+  CLPT_BENCH_BUILD_KERNELS=$build_kernels timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${only:+--only "$only"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
   rc_=$?; note ""; note "### clpt_bench --device $dev (exit $rc_)"; cat "$out/logs/bench-$dev.md" >> "$summary"
@@ -260,10 +263,11 @@ fi
 # Several devices (issue #9): NVIDIA alone, PoCL (all CPU cores) alone, both together, for a fixed
 # time on DamagedHelmet under the courtyard HDRI at 1920x1080, max depth 8.
 if want multi && [ -f "$helmet" ] && [ -f "$hdr" ]; then
-  note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time 10"
+  mt=${CLPT_GPU_MULTI_TIME:-6}
+  note ""; note "### Several devices: DamagedHelmet + courtyard.hdr, 1920x1080, max depth 8, --time $mt"
   for devs in nvidia cpu nvidia,cpu; do
     timeout $(cap 60) "$build/host/clpt" render "$helmet" --hdri "$hdr" --device "$devs" --width 1920 --height 1080 \
-      --max-depth 8 --spp 100000 --time 10 -o "/tmp/clpt-gpu-multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
+      --max-depth 8 --spp 100000 --time "$mt" -o "/tmp/clpt-gpu-multi-$devs.exr" > "$out/logs/multi-$devs.log" 2>&1
     rc_=$?; note ""; note "--device $devs (exit $rc_):"; note '```'; grep -v '^\[' "$out/logs/multi-$devs.log" | tail -8 >> "$summary"; note '```'
   done
 fi
