@@ -26,8 +26,9 @@ void check_cl(cl_int code, const char* call, const std::string& what);
 
 // One OpenCL context for a device, made on first use and shared by every DeviceQueue of the
 // entries that hold it (an entry of enumerate_devices and its copies), released with the last of
-// them. NVIDIA's driver makes a CUDA context for each cl_context, about 0.2 s and its own memory
-// each, and time-slices the GPU between contexts; queues of one context run as streams side by side.
+// them. NVIDIA's driver backs each cl_context with a CUDA context, with its own memory, and
+// time-slices the GPU between contexts; queues of one context run as streams side by side. (While
+// each renderer made its own context, a renderer's set-up took about 0.15 s on an H100.)
 class SharedContext {
  public:
   SharedContext(cl_platform_id platform, cl_device_id device) : platform_(platform), device_(device) {}
