@@ -133,18 +133,20 @@ if want diag; then
 fi
 
 # ---- Benchmarks and renders, NVIDIA and PoCL ----
-# CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks.
+# CLPT_GPU_DEVICES="nvidia" skips the PoCL benchmarks. Order: NVIDIA's benchmarks, the 1080p path
+# tracing (pt), then PoCL's, so that a call that runs out of time loses the PoCL rows first.
 # Unset CLPT_GPU_BENCH_ONLY: what issue #3 asks for, so that the default sections fit one call: on
 # NVIDIA the kernel builds (cold and cached), 512² samples/s and each scene's upload, the BVH,
-# Cornell against Mitsuba, the longest launch at 4K (watchdogs); on PoCL 512² samples/s and the BVH. CLPT_GPU_BENCH_ONLY=all: every section but
-# "features" (about 75 s a scene on NVIDIA, most of it compiling: CLPT_GPU_BENCH_ONLY=features).
-want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
-  only=${CLPT_GPU_BENCH_ONLY:-}
+# Cornell against Mitsuba, the longest launch at 4K (watchdogs); on PoCL 512² samples/s and the
+# BVH. CLPT_GPU_BENCH_ONLY=all: every section but "features" (about 75 s a scene on NVIDIA, most of
+# it compiling: CLPT_GPU_BENCH_ONLY=features).
+bench_device() {
+  local dev=$1 only=${CLPT_GPU_BENCH_ONLY:-} build_kernels=${CLPT_BENCH_BUILD_KERNELS:-}
   [ -z "$only" ] && { [ "$dev" = nvidia ] && only=build,spp,bvh,error,launch || only=spp,bvh; }
   [ "$only" = all ] && only=build,spp,bvh,error,launch,sampler,textures,layout,env
   # The default leaves out the cold build of the six wavefront programs at once (opt-in; the
   # compile section has it).
-  build_kernels=${CLPT_BENCH_BUILD_KERNELS:-}; [ -z "${CLPT_GPU_BENCH_ONLY:-}" ] && build_kernels=${build_kernels:-nosplit}
+  [ -z "${CLPT_GPU_BENCH_ONLY:-}" ] && build_kernels=${build_kernels:-nosplit}
   CLPT_BENCH_BUILD_KERNELS=$build_kernels timeout $(cap "${CLPT_GPU_BENCH_TIMEOUT:-240}") "$build/tests/bench/clpt_bench" --device "$dev" --shared "$shared" --seconds 3 \
     ${only:+--only "$only"} ${CLPT_GPU_FEATURE_SCENES:+--feature-scenes "$CLPT_GPU_FEATURE_SCENES"} \
     > "$out/logs/bench-$dev.md" 2>&1
@@ -160,7 +162,9 @@ want bench && for dev in ${CLPT_GPU_DEVICES:-nvidia cpu}; do
   timeout $(cap 60) "$build/host/clpt" render --device "$dev" -o "$out/cornell-$dev.exr" --spp 256 --width 256 --height 256 \
     --seed 1 --quiet >> "$out/logs/render.log" 2>&1
   note "render cornell-$dev.exr: exit $?"
-done
+}
+bench_devices=" ${CLPT_GPU_DEVICES:-nvidia cpu} "
+want bench && [[ "$bench_devices" == *" nvidia "* ]] && bench_device nvidia
 # Path tracing at 1080p and time to a target error (issue #3): the GPU only (minutes on a CPU).
 # CLPT_GPU_PT_BVH (default "binary") lists the BVH layouts to run it with (binary, wide: CLPT_BVH).
 if want pt; then
@@ -170,6 +174,7 @@ for bvh in ${CLPT_GPU_PT_BVH:-binary}; do
   rc_=$?; note ""; note "### CLPT_BVH=$bvh clpt_bench --device nvidia --only pt (exit $rc_)"; cat "$out/logs/bench-pt-$bvh.md" >> "$summary"
 done
 fi
+want bench && [[ "$bench_devices" == *" cpu "* ]] && bench_device cpu
 # The path tracer's traversal stack (issue #3), NVIDIA only.
 if want compile; then
   # The single kernel, the wavefront (the GPU default) as one program and as six built at once
