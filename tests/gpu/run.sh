@@ -19,7 +19,8 @@
 # CLPT_GPU_SECTIONS (default "ctest bench pt multi") picks what runs after the build, so that the
 # work can be split over several 10-minute calls; CLPT_GPU_DEADLINE (default 580 s) caps the whole
 # script, every step's timeout cut to the time left:
-#   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device)
+#   ctest   the ctest suite on NVIDIA (PoCL as the equivalence tests' second device), CLPT_GPU_CTEST_JOBS
+#           jobs at once (default 8)
 #   bench   clpt_bench (its sections CLPT_GPU_BENCH_ONLY, default issue #3's, "all": all but features; CLPT_GPU_BENCH_TIMEOUT, default
 #           240 s; CLPT_GPU_FEATURE_SCENES: --feature-scenes) and clpt_trace_bench on each of
 #           CLPT_GPU_DEVICES (default "nvidia cpu")
@@ -106,7 +107,8 @@ rc=0
 if want ctest; then
 t0=$(date +%s)
 # Device B of the equivalence tests: PoCL on this machine's CPUs (NVIDIA vs PoCL Z-test).
-CLPT_TEST_DEVICE_B=cpu timeout $(cap 480) ctest --test-dir "$build" -j 8 --timeout $(cap 300) --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
+# CLPT_GPU_CTEST_JOBS (default 8): ctest's parallel jobs.
+CLPT_TEST_DEVICE_B=cpu timeout $(cap 480) ctest --test-dir "$build" -j "${CLPT_GPU_CTEST_JOBS:-8}" --timeout $(cap 300) --output-on-failure > "$out/logs/ctest-nvidia.log" 2>&1
 rc=$?
 note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
