@@ -686,14 +686,15 @@ int main(int argc, char** argv) {
         if (exists(p)) scenes.push_back(p);
       for (const std::string& path : scenes) {
         clpt_scene s = load(ctx, path);
+        const bool lit = path == helmet && exists(hdr);  // the helmet under the HDRI, as in pt
         for (uint32_t depth : {8u, 65u}) {
           clpt_renderer r = renderer(ctx, s, int32_t(dev), 3840, 2160, depth);
-          if (path == helmet && exists(hdr)) clpt_renderer_set_environment_map(r, hdr.c_str());
+          if (lit) clpt_renderer_set_environment_map(r, hdr.c_str());
           uint32_t spp = 0;
           const double rate = samples_per_second(r, 3840, 2160, o.seconds / 3.0, &spp);
           clpt_render_stats st;
           clpt_renderer_get_stats(r, &st);
-          std::printf("| %s | %u | %u | %llu | %.2f | %.2f | %.3f |\n", scene_label(path, path == helmet && exists(hdr)).c_str(),
+          std::printf("| %s | %u | %u | %llu | %.2f | %.2f | %.3f |\n", scene_label(path, lit).c_str(),
                       depth, spp, (unsigned long long)st.launches,
                       st.launches ? 1e3 * st.render_seconds / double(st.launches) : 0.0, 1e3 * st.max_launch_seconds,
                       rate / 1e6);
