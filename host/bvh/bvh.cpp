@@ -1571,13 +1571,19 @@ Bvh build_with(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings&
 
 Bvh build_bvh(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings) {
 #if CLPT_BVH_AVX512
-  if (have_avx512()) return build_with<Avx512>(triangle_bounds, settings);
+  if (have_avx512()) {
+    Bvh bvh = build_with<Avx512>(triangle_bounds, settings);
+    optimize_bvh(&bvh, settings);
+    return bvh;
+  }
 #endif
-  return build_with<Portable>(triangle_bounds, settings);
+  return build_bvh_portable(triangle_bounds, settings);
 }
 
 Bvh build_bvh_portable(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings) {
-  return build_with<Portable>(triangle_bounds, settings);
+  Bvh bvh = build_with<Portable>(triangle_bounds, settings);
+  optimize_bvh(&bvh, settings);
+  return bvh;
 }
 
 }  // namespace clpt

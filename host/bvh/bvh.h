@@ -23,6 +23,8 @@ struct BvhBuildSettings {
   uint32_t max_leaf_size = 4;    // leaves are split down to this size…
   uint32_t max_leaf_size_hard = 16;  // …and may stay up to this size when the SAH says a split costs more
   uint32_t max_depth = 64;       // deeper than this, splits fall back to the object median
+  // Passes of SAH-lowering subtree reinsertion after the build (optimize_bvh); 0: none.
+  uint32_t optimize_passes = 0;
 };
 
 struct Bvh {
@@ -53,6 +55,14 @@ Bvh build_bvh(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& 
 // build_bvh on its portable code path only (no ISA-specific kernels, which build_bvh picks at run
 // time where the CPU has them). The result is bit-identical on every machine; tests compare them.
 Bvh build_bvh_portable(const std::vector<Aabb>& triangle_bounds, const BvhBuildSettings& settings = {});
+
+// Lowers the SAH cost of a built tree by moving subtrees (after Bittner, Hapala & Havran 2013):
+// up to settings.optimize_passes passes, each moving the subtrees whose removal gains most to where
+// they add least box area. The leaves (their triangles, counts and boxes) are kept; the nodes and
+// triangle_order are rewritten in depth-first order and depth, leaf_count and sah_cost recomputed.
+// The cost never rises. A tree with fewer than two leaves, or one the moves would make deeper than
+// both its own depth and settings.max_depth, is left as it was. build_bvh calls it.
+void optimize_bvh(Bvh* bvh, const BvhBuildSettings& settings);
 
 // ---- Host reference traversal (tests) ----
 struct HostRay {

@@ -237,6 +237,7 @@ int usage() {
                "usage: clpt_trace_bench [--device D] [--width W] [--height H] [--reps N | --repeat N] [--quick]\n"
                "                        [--variant NAME]... [--variants all|NAME,NAME,...] [--define X[=Y]]...\n"
                "                        [--wg N] [--leaf N] [--wide-children N] [--collapse greedy|sah] [--work] [--tile T] [--bins N]\n"
+               "                        [--optimize PASSES]\n"
                "                        SCENE...\nvariants:");
   for (const Variant& v : all_variants()) std::fprintf(stderr, " %s", v.name.c_str());
   std::fprintf(stderr, "\n");
@@ -285,6 +286,11 @@ int main(int argc, char** argv) {
       const int n = std::atoi(argv[++i]);
       if (n < 2 || n > 64) return usage();
       bvh_settings.bin_count = n;
+    }
+    else if (a == "--optimize" && i + 1 < argc) {
+      const int n = std::atoi(argv[++i]);
+      if (n < 0 || n > 1000) return usage();
+      bvh_settings.optimize_passes = uint32_t(n);
     }
     else if (a == "--leaf" && i + 1 < argc) {
       const int n = std::atoi(argv[++i]);
@@ -346,8 +352,9 @@ int main(int argc, char** argv) {
     std::printf("## Ray traversal (%ux%u rays per set, best of %d launches)\n\ndevice: %s (%s, driver %s, %u compute units)\n\n",
                 width, height, reps, dev.info.name, dev.info.platform, dev.info.driver_version, dev.info.compute_units);
     std::printf("binary BVH of %d SAH bins (--bins), leaves split down to %u triangles (--leaf); wide nodes of at most %u children "
-                "(--wide-children), collapsed %s (--collapse)\n\n",
-                bvh_settings.bin_count, bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily");
+                "(--wide-children), collapsed %s (--collapse); %u passes of subtree reinsertion (--optimize)\n\n",
+                bvh_settings.bin_count, bvh_settings.max_leaf_size, wide_children, collapse == clpt::WideCollapse::Sah ? "by SAH" : "greedily",
+                bvh_settings.optimize_passes);
     if (tile > 1) std::printf("rays in %ux%u pixel tiles (--tile)\n\n", tile, tile);
     if (variants.size() > 1) {
       std::printf("variants:");
@@ -364,7 +371,7 @@ int main(int argc, char** argv) {
     // incoherent Mrays/s of each variant summed over the scenes, for the summary.
     std::vector<double> sum_primary(variants.size()), sum_shadow(variants.size()), sum_bounce(variants.size());
     size_t total_mismatches = 0;
-    std::vector<std::string> work_rows;
+    std::vector<std::string> work_rows, bvh_rows;
     for (const std::string& path : scenes) {
       clpt::Scene scene = clpt::load_gltf_file(path);
       // Both BVHs over one (re-ordered) triangle array, so every variant traces the same triangles.
@@ -461,7 +468,13 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
       if (work) work_rows.push_back(work_row(name, packed, primary, shadow, bounce));
+      char bvh_row[256];
+      std::snprintf(bvh_row, sizeof bvh_row, "| %s | %.2f | %u | %.3f |\n", name.c_str(), packed.bvh_sah_cost,
+                    packed.bvh_depth, packed.bvh_build_seconds);
+      bvh_rows.push_back(bvh_row);
     }
+    std::printf("\n| scene | binary BVH SAH cost | depth | build s (both BVHs) |\n|---|---:|---:|---:|\n");
+    for (const std::string& r : bvh_rows) std::printf("%s", r.c_str());
     if (!work_rows.empty()) {
       std::printf("\n| scene | ray set | binary: nodes / triangles per ray | wide: nodes / triangles per ray | wide: "
                   "occupied slots per node |\n|---|---|---:|---:|---:|\n");

@@ -483,7 +483,8 @@ TEST(BvhBuild, PortablePathBuildsTheSameTree) {
   for (int n : {5, 16, 17, 31, 32, 33, 63, 64, 65, 95, 96, 97, 127, 129, 200, 1000, 8191, 8193}) {
     inputs.push_back({"soup " + std::to_string(n), bounds_of(soup(n, 0.1f, 100 + n))});
   }
-  std::vector<BvhBuildSettings> settings(6);
+  std::vector<BvhBuildSettings> settings(7);
+  settings[6].optimize_passes = 3;
   settings[1].bin_count = 2;
   settings[2].bin_count = 64;
   settings[3].max_leaf_size = settings[3].max_leaf_size_hard = 1;
@@ -496,6 +497,70 @@ TEST(BvhBuild, PortablePathBuildsTheSameTree) {
       EXPECT_TRUE(same_bvh(fast, portable)) << name << ", settings " << k;
       check_tree(fast, bounds, settings[k]);
     }
+  }
+}
+
+// ---- Subtree reinsertion (optimize_bvh) ----
+// The moved tree is a valid BVH (check_tree recomputes its SAH cost, depth and leaf count), keeps the
+// builder's leaves, costs no more than the built one and traces exactly like brute force.
+TEST(BvhOptimize, KeepsTheTreeValidAndNeverRaisesTheCost) {
+  const std::vector<std::pair<const char*, Tris>> meshes = {
+      {"soup", soup(5000, 0.05f, 1)},          {"large soup", soup(3000, 0.6f, 2)},
+      {"icosphere", icosphere(4, 1.0f, {0, 0, 0}).tris()}, {"grid", grid(100, 50).tris()},
+      {"coincident", coincident(1000)},        {"skewed", skewed(4000, 3)}};
+  BvhBuildSettings s;
+  int lowered = 0;
+  for (const auto& [name, t] : meshes) {
+    auto bounds = bounds_of(t);
+    s.optimize_passes = 0;
+    const Bvh built = clpt::build_bvh(bounds, s);
+    s.optimize_passes = 8;
+    const Bvh moved = clpt::build_bvh(bounds, s);
+    check_tree(moved, bounds, s);
+    EXPECT_EQ(moved.leaf_count, built.leaf_count) << name;
+    EXPECT_LE(moved.sah_cost, built.sah_cost * (1.0 + 1e-9)) << name;
+    lowered += moved.sah_cost < built.sah_cost * 0.999;
+    std::cout << "[ " << name << " ] SAH cost " << built.sah_cost << " -> " << moved.sah_cost << ", depth "
+              << built.depth << " -> " << moved.depth << "\n";
+    expect_matches_brute_force(moved, leaf_order(t, moved), random_rays(t, 3000, 23), name);
+  }
+  EXPECT_GE(lowered, 3) << "the moves lowered the cost on too few meshes";
+}
+
+// A poor tree gets much better: object-median splits below the root (max_depth 0) are what the
+// SAH builder avoids, and moving subtrees recovers a large part of the difference.
+TEST(BvhOptimize, RepairsAPoorTree) {
+  const Tris t = skewed(4000, 7);
+  auto bounds = bounds_of(t);
+  BvhBuildSettings s;
+  const double sah_built = clpt::build_bvh(bounds, s).sah_cost;
+  s.max_depth = 0;
+  const Bvh median = clpt::build_bvh(bounds, s);
+  s.optimize_passes = 50;
+  s.max_depth = 64;  // the moves may deepen the tree up to the usual limit
+  Bvh moved = median;
+  clpt::optimize_bvh(&moved, s);
+  check_tree(moved, bounds, s);
+  std::cout << "[ median splits ] SAH cost " << median.sah_cost << " -> " << moved.sah_cost << " (binned SAH build "
+            << sah_built << ")\n";
+  ASSERT_GT(median.sah_cost, 1.2 * sah_built) << "the median tree is not poor enough to test anything";
+  EXPECT_LT(moved.sah_cost, median.sah_cost - 0.4 * (median.sah_cost - sah_built));  // 57 % when written
+  expect_matches_brute_force(moved, leaf_order(t, moved), random_rays(t, 3000, 29), "repaired");
+}
+
+// Nothing to move (no leaves, one leaf) and hostile bounds (NaN, infinite) leave the tree as built.
+TEST(BvhOptimize, LeavesDegenerateAndHostileTreesAsBuilt) {
+  BvhBuildSettings plain, opt;
+  opt.optimize_passes = 4;
+  std::vector<std::vector<Aabb>> inputs = {{}, bounds_of(soup(1, 0.3f, 5)), bounds_of(soup(3, 0.3f, 5))};
+  std::vector<Aabb> hostile = bounds_of(soup(500, 0.05f, 9));
+  hostile[3].min.y = std::nanf("");
+  hostile[5].max.x = kInf;
+  inputs.push_back(hostile);
+  for (const auto& b : inputs) {
+    const Bvh a = clpt::build_bvh(b, plain), c = clpt::build_bvh(b, opt);
+    EXPECT_TRUE(same_bvh(a, c)) << b.size() << " triangles";
+    check_tree(c, b, opt);
   }
 }
 
