@@ -7,6 +7,7 @@
 // it lowers the SAH cost, so the cost never rises; the leaves (their triangles and boxes) stay as
 // they are, only the inner structure above them changes.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -98,6 +99,8 @@ class Optimizer {
     for (auto i = post.rbegin(); i != post.rend(); ++i) refit_one(*i);
     return true;
   }
+
+  size_t pops() const { return total_pops_; }
 
   double inner_area() const {
     double s = 0.0;
@@ -246,6 +249,7 @@ class Optimizer {
     push(nodes_[0].child[1], 0.0);
     size_t pops = 0;
     while (!heap_.empty() && pops++ < kMaxPops) {
+      total_pops_++;
       std::pop_heap(heap_.begin(), heap_.end());
       const Entry e = heap_.back();
       heap_.pop_back();
@@ -286,6 +290,7 @@ class Optimizer {
   static constexpr size_t kMaxPops = 1 << 16;  // a search's limit (it stops with the best so far)
   std::vector<Node> nodes_;
   std::vector<Entry> heap_;
+  size_t total_pops_ = 0;
 };
 
 }  // namespace
@@ -298,9 +303,12 @@ void optimize_bvh(Bvh* bvh, const BvhBuildSettings& settings) {
   // it stops early once a pass keeps almost nothing. (Trying only the best eighth per pass gave half
   // the gain: SAH cost −3 % against −6 % on DamagedHelmetGrid.)
   const size_t budget = bvh->nodes.size() * 2;
+  const auto t0 = std::chrono::steady_clock::now();
   for (uint32_t i = 0; i < settings.optimize_passes; ++i) {
     const size_t moved = opt.pass(budget);
-    if (std::getenv("CLPT_BVH_OPTIMIZE_LOG")) std::fprintf(stderr, "optimize_bvh: pass %u moved %zu of %zu, inner area %.6g\n", i, moved, budget, opt.inner_area());
+    if (std::getenv("CLPT_BVH_OPTIMIZE_LOG"))
+      std::fprintf(stderr, "optimize_bvh: pass %u moved %zu of %zu, inner area %.6g, %.3f s, %zu pops\n", i, moved, budget,
+                   opt.inner_area(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), opt.pops());
     if (moved * 1000 < budget) break;
   }
   const uint32_t depth_before = bvh->depth;

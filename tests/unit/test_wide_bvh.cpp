@@ -265,6 +265,17 @@ TEST(WideBvh, InvariantsAndTraversalOnSpheresAndSoup) {
   check_traversal(s, 20000, 2);
 }
 
+// The wide tree collapsed from a binary tree whose subtrees were moved (optimize_bvh) holds the same
+// invariants and traces exactly.
+TEST(WideBvh, CollapsesAnOptimisedBinaryTree) {
+  clpt::BvhBuildSettings s;
+  s.max_leaf_size_hard = 24;
+  s.optimize_passes = 4;
+  Built b = build(soup(5000, 11), s);
+  check_invariants(b);
+  check_traversal(b, 20000, 3);
+}
+
 // Narrower nodes in the same encoding (max_children, for A/B runs): every node but a wrapped leaf's
 // holds at most that many occupied slots, the invariants hold and the traversal is still exact.
 TEST(WideBvh, MaxChildrenCapsTheOccupiedSlots) {
