@@ -124,8 +124,11 @@ class Optimizer {
     std::partial_sort(cand.begin(), cand.begin() + std::ptrdiff_t(budget), cand.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
     size_t moved = 0;
-    for (size_t i = 0; i < budget; ++i)
-      if (movable(cand[i].second) && move(cand[i].second)) moved++;
+    for (size_t i = 0; i < budget; ++i) {
+      const uint32_t x = cand[i].second;
+      if (!movable(x)) continue;
+      if (move(x)) moved++;
+    }
     return moved;
   }
 
@@ -163,10 +166,11 @@ class Optimizer {
           sah += s.triangle_cost * double(c.count) * area(c.box);
           leaves++;
         } else {
-          slot.index = uint32_t(flat.size());
-          flat.push_back(BvhNode{});
+          const uint32_t index = uint32_t(flat.size());
+          slot.index = index;
+          flat.push_back(BvhNode{});  // (slot is not used after this: the push may move the array)
           sah += s.traversal_cost * area(c.box);
-          later[n_later++] = {nodes_[it.node].child[k], slot.index, it.level + 1};
+          later[n_later++] = {nodes_[it.node].child[k], index, it.level + 1};
         }
       }
       // Child 0 is popped first, so its subtree follows its parent.
@@ -223,30 +227,48 @@ class Optimizer {
     return gain;
   }
 
-  // Takes x out and puts it back where it adds least inner area; false (and the tree as it was) when
-  // no place is better than its own by a margin.
-  bool move(uint32_t x) {
+  // Takes x out of the tree: its sibling takes its parent's place, and the parent is free.
+  void detach(uint32_t x) {
     const uint32_t p = nodes_[x].parent, s = sibling(x), g = nodes_[p].parent;
-    const double gain = removal_gain(x);
-    // Out: the sibling takes the parent's place; p is free.
     Node& gn = nodes_[g];
     gn.child[gn.child[0] == p ? 0 : 1] = s;
     nodes_[s].parent = g;
     refit_up(g);
+  }
 
-    // Best sibling y for x: cost(y) = A(y ∪ x) + Σ over y's ancestors z of (A(z ∪ x) − A(z)).
+  // Puts x back as the sibling of y, under the free node p (in y's place).
+  void attach(uint32_t x, uint32_t y, uint32_t p) {
+    const uint32_t q = nodes_[y].parent;
+    Node& qn = nodes_[q];
+    qn.child[qn.child[0] == y ? 0 : 1] = p;
+    Node& pn = nodes_[p];
+    pn.parent = q;
+    pn.child[0] = y;
+    pn.child[1] = x;
+    nodes_[y].parent = p;
+    nodes_[x].parent = p;
+    refit_one(p);
+    refit_up(q);
+  }
+
+  // The sibling y for the detached x that adds least inner area, cost(y) = A(y ∪ x) + Σ over y's
+  // ancestors z of (A(z ∪ x) − A(z)), searched by branch and bound; *cost is left as it was (and
+  // kNone returned) when no place costs less than it.
+  uint32_t search(uint32_t x, double* cost) {
     const Box& xb = nodes_[x].box;
     const double ax = area(xb);
-    uint32_t best = s;
-    double best_cost = gain;
+    uint32_t best = kNone;
+    double best_cost = *cost;
     heap_.clear();
     auto push = [&](uint32_t node, double induced) {
       heap_.push_back({induced + ax, induced, node});
       std::push_heap(heap_.begin(), heap_.end());
     };
-    // The root is no place (its box is the scene's): its children are, with nothing induced.
-    push(nodes_[0].child[0], 0.0);
-    push(nodes_[0].child[1], 0.0);
+    // The root is no place of its own; its children are, with what the root grows by (x may have
+    // been what set the root's box before it was taken out).
+    const double root_growth = area(join(nodes_[0].box, xb)) - area(nodes_[0].box);
+    push(nodes_[0].child[0], root_growth);
+    push(nodes_[0].child[1], root_growth);
     size_t pops = 0;
     while (!heap_.empty() && pops++ < kMaxPops) {
       total_pops_++;
@@ -262,21 +284,21 @@ class Optimizer {
         if (induced + ax < best_cost) push(y.child[0], induced), push(y.child[1], induced);
       }
     }
+    *cost = best_cost;
+    return best;
+  }
+
+  // Takes x out and puts it back where it adds least inner area; false (and the tree as it was) when
+  // no place is better than its own by a margin.
+  bool move(uint32_t x) {
+    const uint32_t p = nodes_[x].parent, s = sibling(x);
+    const double gain = removal_gain(x);
+    detach(x);
     // Kept only when it saves more than rounding could account for.
-    const bool better = best != s && best_cost < gain * (1.0 - 1e-9) - 1e-30;
-    const uint32_t y = better ? best : s;
-    // In: p becomes the parent of y and x, in y's place.
-    const uint32_t q = nodes_[y].parent;
-    Node& qn = nodes_[q];
-    qn.child[qn.child[0] == y ? 0 : 1] = p;
-    Node& pn = nodes_[p];
-    pn.parent = q;
-    pn.child[0] = y;
-    pn.child[1] = x;
-    nodes_[y].parent = p;
-    nodes_[x].parent = p;
-    refit_one(p);
-    refit_up(q);
+    double cost = gain * (1.0 - 1e-9) - 1e-30;
+    const uint32_t best = search(x, &cost);
+    const bool better = best != kNone && best != s;
+    attach(x, better ? best : s, p);
     return better;
   }
 

@@ -546,6 +546,16 @@ TEST(BvhOptimize, RepairsAPoorTree) {
   ASSERT_GT(median.sah_cost, 1.2 * sah_built) << "the median tree is not poor enough to test anything";
   EXPECT_LT(moved.sah_cost, median.sah_cost - 0.4 * (median.sah_cost - sah_built));  // 57 % when written
   expect_matches_brute_force(moved, leaf_order(t, moved), random_rays(t, 3000, 29), "repaired");
+  // Pass by pass the cost only falls, also where a moved subtree held the root's box up (the
+  // skewed mesh's far triangles, mixed into the median tree's subtrees).
+  double last = median.sah_cost;
+  for (uint32_t passes = 1; passes <= 5; ++passes) {
+    s.optimize_passes = passes;
+    Bvh b = median;
+    clpt::optimize_bvh(&b, s);
+    EXPECT_LE(b.sah_cost, last * (1.0 + 1e-9)) << passes << " passes";
+    last = b.sah_cost;
+  }
 }
 
 // Nothing to move (no leaves, one leaf) and hostile bounds (NaN, infinite) leave the tree as built.
