@@ -102,7 +102,6 @@ void reserve_cores_for_gpus(std::vector<clpt::DeviceEntry>* devices, std::vector
     held->ids.push_back(subs[0]);
     const uint32_t all = d.info.compute_units;
     d.device = subs[0];
-    d.shared_context.reset();  // the whole device's context is not the sub-device's
     d.info.compute_units = all - reserve;
     (*names)[i] += ", " + std::to_string(all - reserve) + " of " + std::to_string(all) + " compute units";
   }

@@ -60,8 +60,9 @@ Bvh build_bvh_portable(const std::vector<Aabb>& triangle_bounds, const BvhBuildS
 // up to settings.optimize_passes passes, each moving the subtrees whose removal gains most to where
 // they add least box area. The leaves (their triangles, counts and boxes) are kept; the nodes and
 // triangle_order are rewritten in depth-first order and depth, leaf_count and sah_cost recomputed.
-// The cost never rises. A tree with fewer than two leaves, or one the moves would make deeper than
-// both its own depth and settings.max_depth, is left as it was. build_bvh calls it.
+// The cost never rises. A tree with fewer than two leaves or with NaN or infinite boxes, or one the
+// moves would make deeper than both its own depth and settings.max_depth, is left as it was.
+// build_bvh and build_bvh_portable call it.
 void optimize_bvh(Bvh* bvh, const BvhBuildSettings& settings);
 
 // ---- Host reference traversal (tests) ----

@@ -134,11 +134,11 @@ class Optimizer {
 
   // Writes the tree back in depth-first order (each node's first child right after it), the
   // leaves' triangles in the same order.
-  void store(Bvh* bvh, const BvhBuildSettings& s) const {
+  void store(const Bvh& built, const BvhBuildSettings& s, Bvh* out) const {
     std::vector<BvhNode> flat;
-    flat.reserve(bvh->nodes.size());
+    flat.reserve(built.nodes.size());
     std::vector<uint32_t> order;
-    order.reserve(bvh->triangle_order.size());
+    order.reserve(built.triangle_order.size());
     struct Item {
       uint32_t node, flat, level;
     };
@@ -161,8 +161,8 @@ class Optimizer {
         slot.count = c.count;
         if (c.leaf()) {
           slot.index = uint32_t(order.size());
-          order.insert(order.end(), bvh->triangle_order.begin() + c.first,
-                       bvh->triangle_order.begin() + c.first + c.count);
+          order.insert(order.end(), built.triangle_order.begin() + c.first,
+                       built.triangle_order.begin() + c.first + c.count);
           sah += s.triangle_cost * double(c.count) * area(c.box);
           leaves++;
         } else {
@@ -176,11 +176,11 @@ class Optimizer {
       // Child 0 is popped first, so its subtree follows its parent.
       for (int k = n_later - 1; k >= 0; --k) stack.push_back(later[k]);
     }
-    bvh->nodes = std::move(flat);
-    bvh->triangle_order = std::move(order);
-    bvh->depth = depth;
-    bvh->leaf_count = leaves;
-    bvh->sah_cost = root_area > 0.0 && std::isfinite(root_area) ? sah / root_area : sah;
+    out->nodes = std::move(flat);
+    out->triangle_order = std::move(order);
+    out->depth = depth;
+    out->leaf_count = leaves;
+    out->sah_cost = root_area > 0.0 && std::isfinite(root_area) ? sah / root_area : sah;
   }
 
  private:
@@ -333,12 +333,11 @@ void optimize_bvh(Bvh* bvh, const BvhBuildSettings& settings) {
                    opt.inner_area(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), opt.pops());
     if (moved * 1000 < budget) break;
   }
-  const uint32_t depth_before = bvh->depth;
-  Bvh out = *bvh;
-  opt.store(&out, settings);
+  Bvh out;
+  opt.store(*bvh, settings, &out);
   // A deeper tree needs a larger traversal stack in every kernel; keep the builder's tree when the
   // moves made it deeper than the builder's own limit allows.
-  if (out.depth > std::max(depth_before, settings.max_depth)) return;
+  if (out.depth > std::max(bvh->depth, settings.max_depth)) return;
   *bvh = std::move(out);
 }
 

@@ -109,6 +109,12 @@ PackOptions default_pack_options() {
   return o;
 }
 
+BvhBuildSettings default_bvh_settings() {
+  BvhBuildSettings s;
+  if (const char* v = std::getenv("CLPT_BVH_OPTIMIZE"); v && *v) s.optimize_passes = uint32_t(std::max(0, std::atoi(v)));
+  return s;
+}
+
 namespace {
 
 // Walker/Vose alias table over `weights` into any entry type with threshold, alias and a pmf
@@ -356,8 +362,6 @@ PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings, con
   }
   auto t0 = std::chrono::steady_clock::now();
   BvhBuildSettings bvh_settings = settings;
-  // CLPT_BVH_OPTIMIZE=N: N passes of subtree reinsertion after the build (optimize_bvh).
-  if (const char* o = std::getenv("CLPT_BVH_OPTIMIZE"); o && *o) bvh_settings.optimize_passes = uint32_t(std::max(0, std::atoi(o)));
   if (options.wide_bvh) bvh_settings.max_leaf_size_hard = std::min<uint32_t>(bvh_settings.max_leaf_size_hard, 24);
   Bvh bvh = build_bvh(bounds, bvh_settings);
   if (options.wide_bvh) {

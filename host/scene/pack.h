@@ -68,8 +68,12 @@ struct PackOptions {
 // PackOptions{} with all_features from the environment (CLPT_ALL_FEATURES).
 PackOptions default_pack_options();
 
+// BvhBuildSettings{} with optimize_passes from the environment (CLPT_BVH_OPTIMIZE=N: N passes of
+// subtree reinsertion after the build, optimize_bvh).
+BvhBuildSettings default_bvh_settings();
+
 // Builds the BVH and packs. Throws CLPT_ERROR_INVALID_SCENE for sizes the layout cannot index.
-PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings = {},
+PackedScene pack_scene(const Scene& scene, const BvhBuildSettings& settings = default_bvh_settings(),
                        const PackOptions& options = default_pack_options());
 
 // Octahedral encodings of layout.h (exposed for tests): a unit vector in 2 × 16-bit snorm, and a

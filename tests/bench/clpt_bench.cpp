@@ -554,6 +554,7 @@ int main(int argc, char** argv) {
               di.compute_units);
   const std::string helmet = o.shared + "/scenes/DamagedHelmet/DamagedHelmet.cam.gltf";
   const std::string grid = o.shared + "/scenes/DamagedHelmetGrid/DamagedHelmetGrid.gltf";
+  const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
 
   if (want("build")) {
     section("Kernel build: cold (empty clpt cache) and from clpt's binary cache");
@@ -567,7 +568,6 @@ int main(int argc, char** argv) {
     std::printf("| scene | kernel | case | build s | from cache | first launch s |\n|---|---|---|---:|---|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
-    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     for (const std::string& path : scenes) {
       clpt_scene s = load(ctx, path);
       const bool lit = !path.empty() && exists(hdr);
@@ -678,7 +678,6 @@ int main(int argc, char** argv) {
     if (di.type != CLPT_DEVICE_GPU) {
       std::printf("skipped: not a GPU\n");
     } else {
-      const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
       std::printf("| scene | max depth | spp | launches | mean launch ms | longest launch ms | Msamples/s |\n"
                   "|---|---:|---:|---:|---:|---:|---:|\n");
       std::vector<std::string> scenes = {""};
@@ -911,7 +910,6 @@ int main(int argc, char** argv) {
     const uint32_t w = gpu ? 1920 : 256, h = gpu ? 1080 : 256;
     section(gpu ? "BVH layout: binary vs compressed 8-wide, path tracing 1920x1080, max depth 8"
                 : "BVH layout: binary vs compressed 8-wide, path tracing 256x256, max depth 8");
-    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | BVH | depth | Msamples/s (best of 5) | wide / binary |\n|---|---|---:|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);
@@ -1019,7 +1017,6 @@ int main(int argc, char** argv) {
       return 2;
     }
     const int kVariants = int(variants.size());
-    const std::string hdr = o.shared + "/scenes/HDRI/courtyard.hdr";
     std::printf("| scene | kernel | Msamples/s (best of 3) | ratio to the first row |\n|---|---|---:|---:|\n");
     std::vector<std::string> scenes = {""};
     if (exists(helmet)) scenes.push_back(helmet);

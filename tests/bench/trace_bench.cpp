@@ -254,7 +254,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenes, names;
   Variant custom{"custom", "", 0, 0};
   bool have_custom = false;
-  clpt::BvhBuildSettings bvh_settings;
+  clpt::BvhBuildSettings bvh_settings = clpt::default_bvh_settings();  // --optimize overrides CLPT_BVH_OPTIMIZE
   bool work = false;
   uint32_t tile = 0;
   uint32_t wide_children = 8;

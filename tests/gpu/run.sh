@@ -114,8 +114,9 @@ note ""
 note "ctest on NVIDIA (exit $rc, $(( $(date +%s) - t0 )) s): $(grep -E 'tests passed' "$out/logs/ctest-nvidia.log")"
 grep -E '\(Failed\)|\(SEGFAULT\)|\(Timeout\)|Exception' "$out/logs/ctest-nvidia.log" | tee -a "$summary"
 # Where the suite's time goes: the sum of the per-test times and the eight longest tests.
-note "per-test times: $(grep -E 'Test +#[0-9]+:' "$out/logs/ctest-nvidia.log" | awk '{s+=$(NF-1)} END {printf "%.0f s in all", s}');" \
-  "longest: $(grep -E 'Test +#[0-9]+:' "$out/logs/ctest-nvidia.log" | awk '{print $(NF-1), $4}' | sort -rn | head -8 | awk '{printf "%s %s s, ", $2, $1}')"
+times=$(grep -E 'Test +#[0-9]+:' "$out/logs/ctest-nvidia.log" | awk '{print $(NF-1), $4}')
+note "per-test times: $(awk '{s+=$1} END {printf "%.0f s in all", s}' <<< "$times");" \
+  "longest: $(sort -rn <<< "$times" | head -8 | awk '{printf "%s %s s, ", $2, $1}')"
 fi
 
 # ---- Where a test's time goes (one test alone, each program load timed) ----

@@ -60,7 +60,6 @@ struct TestSetup {
         for (int k = 0; k < 2; ++k) {
           clpt::DeviceEntry e = device;
           e.device = subs[k];
-          e.shared_context.reset();
           e.info.compute_units = 1;
           pair.push_back(e);
         }

@@ -75,7 +75,7 @@ void check_scene(const clpt::Scene& scene, bool brute_force, bool wide = false, 
   if (!clpt_test::internal_test_device(&dev)) GTEST_SKIP() << "no OpenCL device '" << clpt_test::device_spec() << "'";
   clpt::PackOptions po = clpt::default_pack_options();
   po.wide_bvh = wide;
-  clpt::PackedScene packed = clpt::pack_scene(scene, {}, po);
+  clpt::PackedScene packed = clpt::pack_scene(scene, clpt::default_bvh_settings(), po);
   const uint32_t depth = wide ? packed.wide_depth : packed.bvh_depth;
   clpt::DeviceQueue q(dev);
   cl_program program = clpt_test::build_test_program(
